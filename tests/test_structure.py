@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # Jupyter display hooks (``_repr_html_``, ``_repr_latex_``): they render an object that already
 # exists and decide nothing — (importer, imported module)
-ALLOWED = {("dl.pipeline.results", "dl.report.explain"), ("dl.kernel", "dl.report.latex"),
+ALLOWED = {("dl.pipeline.results", "dl.report.explain"), ("dl.kernel.proof", "dl.report.latex"),
            ("dl.syntax", "dl.report.latex")}
 
 

@@ -114,7 +114,7 @@ class _Text:
         for b in d.blocks:
             lines += self.block(b, 0, [])
         if d.schemas:
-            lines += ["", "Rules used (from dl/kernel.py)", "-" * 30]
+            lines += ["", "Rules used (from dl/kernel/)", "-" * 30]
             for r, s in d.schemas.items():
                 lines += [f"{r}:"] + ["    " + l for l in s.splitlines()] + [""]
         return "\n".join(lines).rstrip() + "\n"
@@ -226,7 +226,7 @@ class _Markdown(_Text):
         for b in d.blocks:
             lines += self.block(b, 0, [])
         if d.schemas:
-            lines += ["", "## Rules used (from `dl/kernel.py`)", ""]
+            lines += ["", "## Rules used (from `dl/kernel/`)", ""]
             for r, s in d.schemas.items():
                 lines += [f"**{r}**", "", "```", s, "```", ""]
         return "\n".join(lines).rstrip() + "\n"
@@ -396,7 +396,7 @@ class _Html:
         for b in d.blocks:
             out.append(self.block(b))
         if d.schemas:
-            out.append('<section class="top rules" id="rules"><h2>Rules used (from dl/kernel.py)</h2>')
+            out.append('<section class="top rules" id="rules"><h2>Rules used (from dl/kernel/)</h2>')
             for r, s in d.schemas.items():
                 out.append(f"<h4>{_html.escape(r)} — {_html.escape(RULE_NAMES.get(r, r))}</h4>"
                            f"<pre>{_html.escape(s)}</pre>")
@@ -538,7 +538,7 @@ class _Tex:
         for b in d.blocks:
             out.append(self.block(b))
         if d.schemas:
-            out.append(r"\section*{Rules used (from dl/kernel.py)}")
+            out.append(r"\section*{Rules used (from dl/kernel/)}")
             for r, s in d.schemas.items():
                 out.append(r"\paragraph{" + tex_escape(r) + "}")
                 out.append(r"\begin{alltt}\small" + "\n" + tex_escape(s) + "\n" + r"\end{alltt}")

@@ -1,0 +1,34 @@
+"""The proof kernel of dL: sequents, proofs, and every rule.  Nothing else makes a proof.
+
+A :class:`Provable` is a conclusion sequent together with the subgoals that still have to be
+shown ("if all subgoals are valid, the conclusion is").  It starts as ``Provable.start(goal)``
+with the single subgoal ``goal``; each rule replaces one subgoal by the rule's premises
+(backward, goal-directed reasoning).  When no subgoal is left the conclusion is proved.
+
+Only `dl.kernel.proof` constructs a Provable (its constructor demands a private token); every
+step is recorded as data so :func:`replay` can re-check a proof from its conclusion.  Rules
+are pure functions from a goal sequent and arguments to premises; each docstring shows the
+inference rule, premises above the line, and its side conditions.  Positions follow KeYmaera
+X: ``1, 2, ...`` are succedent formulas, ``-1, -2, ...`` antecedent formulas.
+
+Notation: ``Γ ⊢ Δ`` means "the conjunction of Γ implies the disjunction of Δ".  ``Γc`` and
+``Δc`` are the formulas of Γ and Δ that mention no variable the program changes (the
+*constant context*): only those may be kept across a loop or an ODE.
+
+Arithmetic is the one thing the kernel does not do itself: :func:`qe` asks the oracle
+``dl.arith.z3bridge.decide`` and closes a goal only when the oracle reports validity.
+"""
+from __future__ import annotations
+
+# Importing the package imports every rule module; each registers its rules in RULES (by the
+# ``@rule`` decorator), so ``Provable.apply`` knows every rule whichever module a caller imports.
+from dl.kernel.proof import (  # noqa: F401
+    RULES, ArithmeticCertificate, ArithmeticNotProved, Provable, RuleError, Sequent, Step, replay,
+    rule,
+)
+from dl.kernel import arithmetic, ode, programs, propositional, quantifiers  # noqa: F401,E402
+from dl.kernel.arithmetic import arithmetic_obligation, qe  # noqa: F401,E402
+from dl.kernel.ode import derive, lie_derivative, lie_derivative_formula  # noqa: F401,E402
+
+__all__ = ["Sequent", "Provable", "RuleError", "ArithmeticNotProved", "replay", "RULES",
+           "lie_derivative", "derive", "arithmetic_obligation"]

@@ -1,0 +1,263 @@
+"""Differential equations: dW, dC, dI, dG, dbx, barrier, and the syntactic derivative they rest on."""
+from __future__ import annotations
+
+from dl.kernel.proof import RuleError, Sequent, _box, _constant_context, rule
+from dl.semantics import all_vars, bound_vars, free_vars, is_first_order, mentions_differential
+from dl.syntax import (
+    ODE, And, Apply, Box, Cmp, Differential, DiffVar, Divide, Exists, FalseF, Formula, Minus,
+    Neg, Number, Or, Plus, Power, Term, Times, TrueF, Var,
+)
+
+# ───────────────────────────── differential equations ─────────────────────────────
+
+def _ode(goal: Sequent, pos: int) -> tuple[Box, ODE]:
+    f = _box(goal, pos, ODE, "x'=f&Q")
+    if pos < 0:
+        raise RuleError("ODE rules apply in the succedent")
+    if mentions_differential(f.body):
+        # x' in a postcondition is the state's differential symbol, not a derivative along
+        # this ODE; no ODE rule here is justified for it
+        raise RuleError("ODE rules: the postcondition may not mention differential symbols")
+    return f, f.program
+
+
+@rule
+def dW(goal: Sequent, pos: int):
+    """Differential weakening: the domain holds all along.
+    ```
+        Γc, Q ⊢ P, Δc
+      ───────────────────── (dW)
+        Γ ⊢ [x'=f&Q]P, Δ
+    ```"""
+    f, ode = _ode(goal, pos)
+    ante, succ = _constant_context(goal, pos, bound_vars(ode))
+    return (Sequent(ante + (ode.domain,), (f.body,) + succ),)
+
+
+@rule
+def dC(goal: Sequent, pos: int, c: Formula):
+    """Differential cut: prove C along the ODE, then use it as part of the domain.
+    ```
+        Γ ⊢ [x'=f&Q]C, Δ     Γ ⊢ [x'=f&Q∧C]P, Δ
+      ──────────────────────────────────────────── (dC)
+                  Γ ⊢ [x'=f&Q]P, Δ
+    ```"""
+    f, ode = _ode(goal, pos)
+    if not isinstance(c, Formula) or not is_first_order(c):
+        raise RuleError("dC: the cut must be a first-order formula")
+    refined = ODE(ode.equations, And(ode.domain, c), ode.invariants)
+    return (goal.replace(pos, Box(ode, c)), goal.replace(pos, Box(refined, f.body)))
+
+
+@rule
+def dI(goal: Sequent, pos: int):
+    """Differential invariant.
+    ```
+        Γ, Q ⊢ P, Δ     Γc, Q ⊢ (P)'[x'↦f], Δc
+      ───────────────────────────────────────── (dI)
+                Γ ⊢ [x'=f&Q]P, Δ
+    ```
+    P is built from comparisons with ∧ and ∨.  ``(e ≥ g)'`` is ``e' ≥ g'`` (also for >),
+    ``(e ≤ g)'`` is ``e' ≤ g'`` (also for <), ``(e = g)'`` and ``(e ≠ g)'`` are ``e' = g'``,
+    ``(P∧Q)'`` and ``(P∨Q)'`` are ``P' ∧ Q'``.  The second premise may use only Γc, Δc:
+    along the ODE every variable it changes is arbitrary."""
+    f, ode = _ode(goal, pos)
+    derivative = lie_derivative_formula(f.body, ode)
+    ante, succ = _constant_context(goal, pos, bound_vars(ode))
+    return (goal.replace(pos, f.body).add_ante(ode.domain),
+            Sequent(ante + (ode.domain,), (derivative,) + succ))
+
+
+@rule
+def dG(goal: Sequent, pos: int, y: str, a: Term, b: Term):
+    """Differential ghost: add a variable with linear dynamics (it cannot blow up).
+    ```
+        Γ ⊢ ∃y [x'=f, y'=a·y+b & Q]P, Δ
+      ────────────────────────────────── (dG)    y fresh; a, b do not mention y;
+              Γ ⊢ [x'=f&Q]P, Δ                   a, b continuous (no divisor the ODE changes)
+    ```"""
+    f, ode = _ode(goal, pos)
+    if y in goal.names():
+        raise RuleError(f"dG: ghost variable {y} is not fresh")
+    if y in all_vars(a) | all_vars(b):
+        raise RuleError(f"dG: a and b may not mention the ghost {y}")
+    for t in (a, b):
+        if not isinstance(t, Term):
+            raise RuleError("dG: a and b are terms")
+        _require_continuous(t, frozenset(ode.variables), "dG")
+    rhs = Plus(Times(a, Var(y)), b)
+    ghosted = ODE(ode.equations + ((y, rhs),), ode.domain, ode.invariants)
+    return (goal.replace(pos, Exists((y,), Box(ghosted, f.body))),)
+
+
+def _require_continuous(t: Term, changing: frozenset[str], rule_name: str) -> None:
+    """No divisor that the ODE changes, no power with a non-natural exponent."""
+    for d in _divisors_of(t):
+        if free_vars(d) & changing:
+            raise RuleError(f"{rule_name}: the divisor {d} changes along the ODE")
+    if _has_bad_power(t):
+        raise RuleError(f"{rule_name}: only natural-number powers are allowed")
+    if any(isinstance(s, Apply) for s in _subterms(t)):
+        raise RuleError(f"{rule_name}: function symbols are not allowed here")
+
+
+def _cmp_as_difference(p: Formula, rule_name: str) -> tuple[str, Term]:
+    """``e ~ g`` as ``(op, e-g)`` with op in {=, >=, >}; ``<=`` and ``<`` are flipped."""
+    if not isinstance(p, Cmp):
+        raise RuleError(f"{rule_name}: the postcondition must be a single comparison")
+    if p.op in ("=", ">=", ">"):
+        return p.op, Minus(p.left, p.right)
+    if p.op in ("<=", "<"):
+        return {"<=": ">=", "<": ">"}[p.op], Minus(p.right, p.left)
+    raise RuleError(f"{rule_name}: cannot use a {p.op} comparison")
+
+
+@rule
+def dbx(goal: Sequent, pos: int, g: Term):
+    """Darboux (in)equality with cofactor g; p is the difference of the comparison's sides.
+    ```
+        Γ, Q ⊢ p~0, Δ     Γc, Q ⊢ p' ≥ g·p, Δc             (~ is ≥ or >)
+      ─────────────────────────────────────────── (dbx)
+                Γ ⊢ [x'=f&Q] p~0, Δ
+        Γ, Q ⊢ p=0, Δ     Γc, Q ⊢ p' = g·p, Δc
+      ─────────────────────────────────────────── (dbx=)
+                Γ ⊢ [x'=f&Q] p=0, Δ
+    ```
+    Side condition: g is continuous along the ODE (no divisor the ODE changes)."""
+    f, ode = _ode(goal, pos)
+    op, p = _cmp_as_difference(f.body, "dbx")
+    if not isinstance(g, Term):
+        raise RuleError("dbx: the cofactor is a term")
+    _require_continuous(g, frozenset(ode.variables), "dbx")
+    _require_continuous(p, frozenset(ode.variables), "dbx")
+    dp = lie_derivative(p, ode)
+    cond = Cmp("=" if op == "=" else ">=", dp, Times(g, p))
+    ante, succ = _constant_context(goal, pos, bound_vars(ode))
+    return (goal.replace(pos, Cmp(op, p, Number(0))).add_ante(ode.domain),
+            Sequent(ante + (ode.domain,), (cond,) + succ))
+
+
+@rule
+def barrier(goal: Sequent, pos: int):
+    """Strict barrier certificate: at the boundary p = 0 the flow points inwards.
+    ```
+        Γ, Q ⊢ p≥0, Δ     Γc, Q, p=0 ⊢ p' > 0, Δc
+      ────────────────────────────────────────────── (barrier)
+                  Γ ⊢ [x'=f&Q] p≥0, Δ
+    ```
+    p is the difference of the comparison's sides (``e ≥ g`` or ``g ≤ e``), a continuous term."""
+    f, ode = _ode(goal, pos)
+    op, p = _cmp_as_difference(f.body, "barrier")
+    if op != ">=":
+        raise RuleError("barrier proves non-strict inequalities ≥ / ≤")
+    _require_continuous(p, frozenset(ode.variables), "barrier")
+    ante, succ = _constant_context(goal, pos, bound_vars(ode))
+    return (goal.replace(pos, Cmp(">=", p, Number(0))).add_ante(ode.domain),
+            Sequent(ante + (ode.domain, Cmp("=", p, Number(0))),
+                    (Cmp(">", lie_derivative(p, ode), Number(0)),) + succ))
+
+
+# ───────────────────────────── derivatives ─────────────────────────────
+
+def derive(t: Term, changing: frozenset[str]) -> Term:
+    """The syntactic differential ``(t)'``: variables in ``changing`` become ``x'``, all
+    other variables (constant along the ODE) have derivative 0.
+
+        (c)' = 0   (x)' = x'   (-e)' = -(e)'   (e±g)' = (e)' ± (g)'
+        (e·g)' = (e)'·g + e·(g)'    (e/g)' = ((e)'·g − e·(g)')/g²    (e^n)' = n·e^(n−1)·(e)'
+    """
+    match t:
+        case Number():
+            return Number(0)
+        case Var(x):
+            return DiffVar(x) if x in changing else Number(0)
+        case Neg(a):
+            return Neg(derive(a, changing))
+        case Plus(a, b):
+            return Plus(derive(a, changing), derive(b, changing))
+        case Minus(a, b):
+            return Minus(derive(a, changing), derive(b, changing))
+        case Times(a, b):
+            return Plus(Times(derive(a, changing), b), Times(a, derive(b, changing)))
+        case Divide(a, b):
+            return Divide(Minus(Times(derive(a, changing), b), Times(a, derive(b, changing))),
+                          Power(b, Number(2)))
+        case Power(a, Number(n)) if n.denominator == 1 and n >= 1:
+            if n == 1:
+                return derive(a, changing)
+            lower = a if n == 2 else Power(a, Number(n - 1))   # a^1 is written a
+            return Times(Times(Number(n), lower), derive(a, changing))
+        case Power(_, Number(n)) if n == 0:
+            return Number(0)
+        case Power():
+            raise RuleError(f"cannot differentiate {t}: only natural-number powers")
+        case Apply(name, args):
+            # constant only if no argument changes: neither an ODE variable nor a differential
+            # symbol x' (h(x') changes whenever x' does; found by the red-team tests)
+            if any(free_vars(a) & changing or mentions_differential(a) for a in args):
+                raise RuleError(f"cannot differentiate the function symbol {name} along the ODE")
+            return Number(0)
+        case DiffVar() | Differential():
+            raise RuleError("cannot differentiate a differential")
+    raise RuleError(f"cannot differentiate {t!r}")
+
+
+def _plug_ode(t: Term, ode: ODE) -> Term:
+    """Replace each ``x'`` of an ODE variable by its right-hand side."""
+    match t:
+        case DiffVar(x):
+            return ode.rhs(x)
+        case Number() | Var():
+            return t
+        case Neg(a):
+            return Neg(_plug_ode(a, ode))
+        case Plus(a, b) | Minus(a, b) | Times(a, b) | Divide(a, b) | Power(a, b):
+            return type(t)(_plug_ode(a, ode), _plug_ode(b, ode))
+        case Apply(name, args):
+            return Apply(name, tuple(_plug_ode(a, ode) for a in args))
+    raise RuleError(f"unexpected term {t!r} in a derivative")
+
+
+def lie_derivative(t: Term, ode: ODE) -> Term:
+    """The Lie derivative of ``t`` along ``ode``: ``(t)'`` with each ``x'`` replaced by its ODE right-hand side."""
+    return _plug_ode(derive(t, frozenset(ode.variables)), ode)
+
+
+def lie_derivative_formula(p: Formula, ode: ODE) -> Formula:
+    """``(P)'[x'↦f]`` for P built from comparisons with ∧ and ∨ (the dI condition)."""
+    match p:
+        case Cmp(op, a, b):
+            da, db = lie_derivative(a, ode), lie_derivative(b, ode)
+            dop = {"=": "=", "!=": "=", ">=": ">=", ">": ">=", "<=": "<=", "<": "<="}[op]
+            return Cmp(dop, da, db)
+        case And(l, r) | Or(l, r):
+            return And(lie_derivative_formula(l, ode), lie_derivative_formula(r, ode))
+        case TrueF() | FalseF():
+            return TrueF()
+    raise RuleError(f"dI: {p} is not built from comparisons with ∧ and ∨")
+
+
+def _subterms(t: Term):
+    yield t
+    match t:
+        case Neg(a) | Differential(a):
+            yield from _subterms(a)
+        case Plus(a, b) | Minus(a, b) | Times(a, b) | Divide(a, b) | Power(a, b):
+            yield from _subterms(a)
+            yield from _subterms(b)
+        case Apply(_, args):
+            for a in args:
+                yield from _subterms(a)
+
+
+def _divisors_of(t: Term):
+    return [s.right for s in _subterms(t) if isinstance(s, Divide)]
+
+
+def _has_bad_power(t: Term) -> bool:
+    return any(isinstance(s, Power) and not (isinstance(s.right, Number)
+                                               and s.right.value.denominator == 1
+                                               and s.right.value >= 0)
+               for s in _subterms(t))
+
+

@@ -1,0 +1,227 @@
+"""Hybrid-program axioms and rules: [:=] [:=*] [?] [;] [∪] ⟨·⟩ [] ∧, G, M, loop."""
+from __future__ import annotations
+
+from dl.kernel.proof import RuleError, Sequent, _box, _constant_context, _expect, rule
+from dl.semantics import all_vars, bound_vars, free_vars, fresh_name, rename, substitute
+from dl.syntax import (
+    And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Forall, Formula, Imply, Loop,
+    Not, Test, Var,
+)
+
+# ───────────────────────────── hybrid program rules ─────────────────────────────
+
+@rule
+def assignb(goal: Sequent, pos: int):
+    """Assignment by substitution, where admissible.
+    ```
+        Γ ⊢ P(θ), Δ
+      ──────────────── ([:=])    P(θ) admissible: x is not bound and θ not captured in P
+        Γ ⊢ [x:=θ]P(x), Δ
+    ```
+    (the same in the antecedent)."""
+    f = _box(goal, pos, Assign, "x:=e")
+    return (goal.replace(pos, substitute(f.body, {f.program.name: f.program.term})),)
+
+
+@rule
+def assignb_eq(goal: Sequent, pos: int):
+    """Assignment as an equation; the old value of ``x`` is renamed to a fresh ``x_i``.
+    ```
+        Γ(x_i), x = θ(x_i) ⊢ P(x), Δ(x_i)
+      ───────────────────────────────────── ([:=]=)    x_i fresh
+             Γ(x) ⊢ [x:=θ(x)]P(x), Δ(x)
+    ```
+    In the antecedent, ``Γ, [x:=θ]P ⊢ Δ`` becomes ``Γ(x_i), x = θ(x_i), P ⊢ Δ(x_i)``."""
+    f = _box(goal, pos, Assign, "x:=e")
+    x, theta = f.program.name, f.program.term
+    names = goal.names() | all_vars(theta)
+    old = fresh_name(x, names)
+
+    def renamed(g: Formula) -> Formula:
+        return rename(g, x, old) if x in all_vars(g) else g
+
+    # the formula at pos is replaced below, so it is not renamed (renaming it would cost a
+    # walk over the whole remaining program at every assignment)
+    ante = [g if -(i + 1) == pos else renamed(g) for i, g in enumerate(goal.ante)]
+    succ = [g if i + 1 == pos else renamed(g) for i, g in enumerate(goal.succ)]
+    eq = Cmp("=", Var(x), renamed(theta))
+    # the formula at pos becomes the postcondition itself, about the new value of x
+    if pos > 0:
+        succ[pos - 1] = f.body
+        return (Sequent(tuple(ante) + (eq,), tuple(succ)),)
+    ante[-pos - 1] = f.body
+    return (Sequent(tuple(ante) + (eq,), tuple(succ)),)
+
+
+@rule
+def randomb(goal: Sequent, pos: int):
+    """```
+        Γ ⊢ ∀x P, Δ
+      ───────────────── ([:*])
+        Γ ⊢ [x:=*]P, Δ
+    ```
+    (the same in the antecedent)."""
+    f = _box(goal, pos, AssignAny, "x:=*")
+    return (goal.replace(pos, Forall((f.program.name,), f.body)),)
+
+
+@rule
+def testb(goal: Sequent, pos: int):
+    """```
+        Γ ⊢ Q→P, Δ
+      ─────────────── ([?])
+        Γ ⊢ [?Q]P, Δ
+    ```
+    (the same in the antecedent)."""
+    f = _box(goal, pos, Test, "?Q")
+    return (goal.replace(pos, Imply(f.program.cond, f.body)),)
+
+
+@rule
+def composeb(goal: Sequent, pos: int):
+    """```
+        Γ ⊢ [a][b]P, Δ
+      ───────────────── ([;])
+        Γ ⊢ [a;b]P, Δ
+    ```
+    (the same in the antecedent)."""
+    f = _box(goal, pos, Compose, "a;b")
+    return (goal.replace(pos, Box(f.program.first, Box(f.program.second, f.body))),)
+
+
+@rule
+def choiceb(goal: Sequent, pos: int):
+    """```
+        Γ ⊢ [a]P ∧ [b]P, Δ
+      ───────────────────── ([++])
+        Γ ⊢ [a++b]P, Δ
+    ```
+    (the same in the antecedent)."""
+    f = _box(goal, pos, Choice, "a++b")
+    return (goal.replace(pos, And(Box(f.program.left, f.body), Box(f.program.right, f.body))),)
+
+
+@rule
+def diamond(goal: Sequent, pos: int):
+    """Duality: a diamond is a negated box of the negation.
+    ```
+        Γ ⊢ ¬[a]¬P, Δ
+      ──────────────── (<·>)
+        Γ ⊢ <a>P, Δ
+    ```
+    (the same in the antecedent)."""
+    f = _expect(goal.at(pos), Diamond, pos, "a diamond <a>P")
+    return (goal.replace(pos, Not(Box(f.program, Not(f.body)))),)
+
+
+@rule
+def box_and(goal: Sequent, pos: int):
+    """```
+        Γ ⊢ [a]P ∧ [a]Q, Δ
+      ───────────────────── ([]∧)
+        Γ ⊢ [a](P∧Q), Δ
+    ```
+    (the same in the antecedent)."""
+    f = _expect(goal.at(pos), Box, pos, "a box")
+    body = _expect(f.body, And, pos, "a box of a conjunction")
+    return (goal.replace(pos, And(Box(f.program, body.left), Box(f.program, body.right))),)
+
+
+@rule
+def box_forall(goal: Sequent, pos: int):
+    """Move a universal quantifier over a box of a program that does not mention its variable.
+    ```
+        Γ ⊢ ∀x [a]P, Δ
+      ───────────────── (B)    x does not occur in a
+        Γ ⊢ [a]∀x P, Δ
+    ```"""
+    f = _expect(goal.at(pos), Box, pos, "a box")
+    q = _expect(f.body, Forall, pos, "a box of a universal quantifier")
+    if pos < 0:
+        raise RuleError("box_forall applies in the succedent")
+    clash = set(q.names) & all_vars(f.program)
+    if clash:
+        raise RuleError(f"box_forall: the program mentions {', '.join(sorted(clash))}")
+    return (goal.replace(pos, Forall(q.names, Box(f.program, q.body))),)
+
+
+@rule
+def box_implies_constant(goal: Sequent, pos: int):
+    """An assumption the program cannot change may be assumed up front.
+    ```
+        Γ, A ⊢ [a]P, Δ
+      ───────────────── (V→)    FV(A) ∩ BV(a) = ∅
+        Γ ⊢ [a](A→P), Δ
+    ```"""
+    f = _expect(goal.at(pos), Box, pos, "a box")
+    body = _expect(f.body, Imply, pos, "a box of an implication")
+    if pos < 0:
+        raise RuleError("box_implies_constant applies in the succedent")
+    if free_vars(body.left) & bound_vars(f.program):
+        raise RuleError(f"box_implies_constant: {body.left} mentions variables the program changes")
+    return (goal.replace(pos, Box(f.program, body.right)).add_ante(body.left),)
+
+
+@rule
+def vacuous(goal: Sequent, pos: int):
+    """```
+        Γ ⊢ P, Δ
+      ─────────────── (V)    FV(P) ∩ BV(a) = ∅
+        Γ ⊢ [a]P, Δ
+    ```"""
+    f = _expect(goal.at(pos), Box, pos, "a box")
+    if pos < 0:
+        raise RuleError("vacuous applies in the succedent")
+    if free_vars(f.body) & bound_vars(f.program):
+        raise RuleError("vacuous: the postcondition mentions variables the program changes")
+    return (goal.replace(pos, f.body),)
+
+
+@rule
+def godel(goal: Sequent, pos: int):
+    """Gödel generalisation, keeping the constant context.
+    ```
+        Γc ⊢ P, Δc
+      ─────────────── (G)
+        Γ ⊢ [a]P, Δ
+    ```"""
+    f = _expect(goal.at(pos), Box, pos, "a box")
+    if pos < 0:
+        raise RuleError("godel applies in the succedent")
+    ante, succ = _constant_context(goal, pos, bound_vars(f.program))
+    return (Sequent(ante, succ + (f.body,)),)
+
+
+@rule
+def monotone(goal: Sequent, pos: int, q: Formula):
+    """Monotonicity: prove a stronger postcondition.
+    ```
+        Γ ⊢ [a]Q, Δ     Γc, Q ⊢ P, Δc
+      ──────────────────────────────── (M[])
+              Γ ⊢ [a]P, Δ
+    ```"""
+    f = _expect(goal.at(pos), Box, pos, "a box")
+    if pos < 0:
+        raise RuleError("monotone applies in the succedent")
+    ante, succ = _constant_context(goal, pos, bound_vars(f.program))
+    return (goal.replace(pos, Box(f.program, q)), Sequent(ante + (q,), succ + (f.body,)))
+
+
+@rule
+def loop(goal: Sequent, pos: int, inv: Formula):
+    """Loop induction with invariant J.
+    ```
+        Γ ⊢ J, Δ     J, Γc ⊢ [a]J, Δc     J, Γc ⊢ P, Δc
+      ──────────────────────────────────────────────────── (loop)
+                        Γ ⊢ [a*]P, Δ
+    ```
+    Premises in order: Init, Step, Post."""
+    f = _box(goal, pos, Loop, "a*")
+    if pos < 0:
+        raise RuleError("loop applies in the succedent")
+    ante, succ = _constant_context(goal, pos, bound_vars(f.program))
+    return (goal.replace(pos, inv),
+            Sequent((inv,) + ante, (Box(f.program.body, inv),) + succ),
+            Sequent((inv,) + ante, (f.body,) + succ))
+
+
