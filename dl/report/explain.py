@@ -26,7 +26,7 @@ Markdown, HTML, LaTeX).
 from __future__ import annotations
 
 from dl.report.outline import build_document
-from dl.report.render import CSS, RENDERERS, _Html
+from dl.report.render import CSS, RENDERERS, _Html, scoped_css
 
 __all__ = ["explain", "result_html", "build_document", "FORMATS"]
 
@@ -46,4 +46,5 @@ def result_html(result, entry=None) -> str:
     """An HTML fragment (style included) for Jupyter: ``EntryResult._repr_html_``."""
     doc = build_document(result, entry)
     r = _Html(doc)
-    return f'<div class="dl-explain"><style>{CSS}</style>{r.body()}</div>'
+    # the style is scoped to the fragment's own <div>: a notebook page keeps its look
+    return f'<div class="dl-explain"><style>{scoped_css(CSS, ".dl-explain")}</style>{r.body()}</div>'

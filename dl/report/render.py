@@ -353,6 +353,25 @@ math{font-size:1.05em}mi[mathvariant="italic"]{font-style:italic}
 """
 
 
+def scoped_css(css: str, scope: str) -> str:
+    """``css`` with every rule restricted to elements inside ``scope`` (a class selector).
+
+    The page style above styles a whole document (``body``, ``h1``, ``pre``); a fragment shown
+    inside someone else's page — a Jupyter notebook — must not restyle that page, so each
+    selector is prefixed by the scope and ``body`` becomes the scope itself."""
+    out = []
+    for rule in css.split("}"):
+        if "{" not in rule:
+            continue
+        selectors, declarations = rule.split("{", 1)
+        scoped = []
+        for sel in selectors.split(","):
+            sel = sel.strip()
+            scoped.append(scope if sel == "body" else f"{scope} {sel}")
+        out.append(f"{','.join(scoped)}{{{declarations}}}")
+    return "\n".join(out) + "\n"
+
+
 class _Html:
     name = "html"
 
