@@ -1,0 +1,326 @@
+"""Running a Bellerophon tactic tree on a goal of a :class:`ProofSession`: sequencing,
+branching by label or order, alternatives and repetition (each attempt rolled back on
+failure), and the helpers every tactic uses — positions, sub-positions, quoted arguments."""
+from __future__ import annotations
+
+from dl.parse import ParseError, Scope, expand, parse_formula, parse_program, parse_term
+from dl.syntax import Formula, Term
+from dl.tactics.bellerophon.positions import GLUE_RULES, kx_update
+from dl.tactics.bellerophon.reader import parse_tactic
+from dl.tactics.bellerophon.syntax import (
+    Branch, Call, DoAll, Either, Nil, Optional, PosArg, Repeat, Seq, StrArg, UnsupportedTactic,
+    _Failed,
+)
+from dl.tactics.bellerophon.tactics import _TACTICS, Tactics
+from dl.tactics.core import ProofSession, TacticFailed
+
+# ───────────────────────────── the interpreter ─────────────────────────────
+
+# tactic name -> (implementation method name, side to search when no position is given)
+_LABEL_SYNONYMS = {
+    "init": "init", "base case": "init", "initial case": "init",
+    "step": "step", "induction step": "step", "inductive step": "step",
+    "post": "post", "use case": "post", "usecase": "post",
+    "use": "use", "show": "show",
+    "di init": "init", "di step": "step",           # KeYmaera X's dIRule branches
+}
+
+
+def _canon_label(label: str) -> str:
+    lab = label.strip().lower()
+    return _LABEL_SYNONYMS.get(lab, lab)
+
+
+class Interpreter(Tactics):
+    def __init__(self, session: ProofSession, entry=None, filename: str = "<tactic>"):
+        self.s = session
+        self.entry = entry
+        self.filename = filename
+        self.kx_label: dict[int, str] = {}
+        self.kx_order: dict[int, tuple[tuple, tuple]] = {}
+        self.kx_positions = True     # read positions in KeYmaera X's sequent order
+
+    # ── running ──
+    def run(self, node, goals: list[int]) -> list[int]:
+        if isinstance(node, Nil):
+            return list(goals)
+        if isinstance(node, Call):
+            out: list[int] = []
+            for g in goals:
+                out.extend(self.call(node, g))
+            return out
+        if isinstance(node, Seq):
+            for item in node.items:
+                goals = self.run(item, goals)
+            return goals
+        if isinstance(node, DoAll):
+            out = []
+            for g in goals:
+                out.extend(self.run(node.body, [g]))
+            return out
+        if isinstance(node, Branch):
+            return self.branch(node, goals)
+        if isinstance(node, Either):
+            out = []
+            for g in goals:
+                reasons = []
+                for alt in node.alternatives:
+                    try:
+                        with self.s.attempt():
+                            out.extend(self.run(alt, [g]))
+                        break
+                    except TacticFailed as exc:
+                        reasons.append(str(exc))
+                else:
+                    raise _Failed("no alternative of | applies: " + "; ".join(reasons))
+            return out
+        if isinstance(node, Optional):
+            out = []
+            for g in goals:
+                try:
+                    with self.s.attempt():
+                        out.extend(self.run(node.body, [g]))
+                except TacticFailed:
+                    out.append(g)
+            return out
+        if isinstance(node, Repeat):
+            out = []
+            work = list(goals)
+            steps = 0
+            while work:
+                g = work.pop(0)
+                steps += 1
+                if steps > 1000:
+                    out.append(g)
+                    continue
+                try:
+                    with self.s.attempt():
+                        new = self.run(node.body, [g])
+                except TacticFailed:
+                    out.append(g)
+                    continue
+                if new == [g]:
+                    out.append(g)
+                else:
+                    work[:0] = new
+            return out
+        raise TypeError(f"not a tactic: {node!r}")
+
+    def branch(self, node: Branch, goals: list[int]) -> list[int]:
+        cases = node.cases
+        if len(cases) != len(goals):
+            raise _Failed(f"<(...) at line {node.line}:{node.col} has {len(cases)} branch(es) "
+                          f"but there are {len(goals)} goal(s)")
+        if cases and cases[0][0] is not None:
+            by_label: dict[str, int] = {}
+            for g in goals:
+                lab = self.kx_label.get(g)
+                if lab:
+                    by_label.setdefault(_canon_label(lab), g)
+            assigned: list[tuple[int, object]] = []
+            used: set[int] = set()
+            for i, (label, t) in enumerate(cases):
+                g = by_label.get(_canon_label(label))
+                if g is None or g in used:
+                    have = ", ".join(f'"{self.kx_label[h]}"' for h in goals if self.kx_label.get(h))
+                    raise _Failed(f'<(...) at line {node.line}:{node.col}: no goal labelled '
+                                  f'"{label}" (goals: {have or "unlabelled"})')
+                used.add(g)
+                assigned.append((g, t))
+            order = {g: i for i, g in enumerate(goals)}
+            assigned.sort(key=lambda p: order[p[0]])
+        else:
+            assigned = list(zip(goals, (t for _, t in cases)))
+        out: list[int] = []
+        for g, t in assigned:
+            out.extend(self.run(t, [g]))
+        return out
+
+    def call(self, node: Call, g: int) -> list[int]:
+        spec = _TACTICS.get(node.name)
+        if spec is None:
+            raise UnsupportedTactic(node.name, node.line, node.col)
+        method, _side = spec
+        try:
+            with self.s.attempt():
+                return getattr(self, method)(node, g)
+        except _Failed:
+            raise
+        except TacticFailed as exc:
+            raise _Failed(f"{node} line {node.line}:{node.col}: {exc}") from exc
+
+    # ── helpers ──
+    def unsupported(self, node: Call, why: str) -> UnsupportedTactic:
+        return UnsupportedTactic(str(node), node.line, node.col, why)
+
+    def apply(self, g: int, rule: str, *args, labels=None, kx=None) -> list[int]:
+        before = self.kx_sequent(g)
+        ids = self.s.apply(g, rule, *args, labels=labels)
+        if kx:
+            for h, lab in zip(ids, kx):
+                self.kx_label[h] = lab
+        for i, h in enumerate(ids):
+            glue = rule in GLUE_RULES or (rule == "implyL" and i == 0)
+            self.kx_order[h] = kx_update(before, self.s.sequent(h), glue)
+        return ids
+
+    # ── KeYmaera X's sequent order ──
+    def kx_sequent(self, g: int) -> tuple[tuple, tuple]:
+        """The formulas of goal g in the order KeYmaera X would have them (its propositional
+        rules remove the formula and append the results at the end; the others rewrite in
+        place).  Only the interpreter's numbering depends on it, never a proof step."""
+        seq = self.s.sequent(g)
+        got = self.kx_order.get(g)
+        if not self.kx_positions:
+            return (tuple(seq.ante), tuple(seq.succ))
+        if got is None or sorted(map(str, got[0])) != sorted(map(str, seq.ante)) \
+                or sorted(map(str, got[1])) != sorted(map(str, seq.succ)):
+            got = (tuple(seq.ante), tuple(seq.succ))       # made outside the interpreter
+            self.kx_order[g] = got
+        return got
+
+    def our_position(self, g: int, kx_pos: int) -> int:
+        """KeYmaera X's position ``kx_pos`` of goal g as a position of our sequent."""
+        ante, succ = self.kx_sequent(g)
+        seq = self.s.sequent(g)
+        side, ours = (succ, seq.succ) if kx_pos > 0 else (ante, seq.ante)
+        i = abs(kx_pos) - 1
+        if i >= len(side):
+            raise TacticFailed(f"there is no position {kx_pos} (the {'succedent' if kx_pos > 0 else 'antecedent'} "
+                               f"has {len(side)} formula(s))")
+        f = side[i]
+        # equal formulas earlier in KeYmaera X's order take the earlier of ours
+        k = sum(1 for x in side[:i] if x == f)
+        j = [n for n, x in enumerate(ours) if x == f][k]
+        return j + 1 if kx_pos > 0 else -(j + 1)
+
+    def _scope(self, g: int) -> Scope:
+        names = set(self.s.sequent(g).names())
+        if self.entry is None:
+            return Scope((), names, strict=False)
+        defs = tuple(self.entry.shared) + tuple(self.entry.definitions)
+        return Scope(defs, names | set(self.entry.program_variables), strict=False)
+
+    def _parse(self, arg, g: int, kind: str):
+        if not isinstance(arg, StrArg):
+            raise TacticFailed(f"expected a quoted {kind}, got {arg}")
+        fn = {"formula": parse_formula, "term": parse_term, "program": parse_program}[kind]
+        try:
+            e = fn(arg.text, filename=self.filename, scope=self._scope(g))
+        except ParseError as exc:
+            line = arg.line + exc.line - 1
+            col = arg.col + exc.col if exc.line == 1 else exc.col
+            raise ParseError(self.filename, line, col, f"in the {kind} {arg}: {exc.message}") from None
+        if self.entry is not None:
+            e = expand(e, self.entry.all_definitions())
+        return e
+
+    def formula(self, arg, g: int) -> Formula:
+        return self._parse(arg, g, "formula")
+
+    def term(self, arg, g: int) -> Term:
+        return self._parse(arg, g, "term")
+
+    def split_args(self, node: Call):
+        """(non-position arguments, the position argument or None)."""
+        pos = [a for a in node.args if isinstance(a, PosArg)]
+        other = [a for a in node.args if not isinstance(a, PosArg)]
+        if len(pos) > 1:
+            raise self.unsupported(node, "more than one position")
+        return other, (pos[0] if pos else None)
+
+    def candidates(self, node: Call, g: int, pos: PosArg | None, side: str) -> list[int]:
+        seq = self.s.sequent(g)
+        kante, ksucc = self.kx_sequent(g)
+        succ = [self.our_position(g, i) for i in range(1, len(ksucc) + 1)]
+        ante = [self.our_position(g, -i) for i in range(1, len(kante) + 1)]
+        if pos is None:
+            return {"R": succ, "L": ante, "RL": succ + ante, "LR": ante + succ}.get(side, succ + ante)
+        if pos.search is None:
+            if pos.sub:
+                raise self.unsupported(node, f"sub-position {pos} (only top-level positions)")
+            return [self.our_position(g, pos.base)]
+        if pos.search == "_":
+            return {"R": succ, "L": ante}.get(side, succ + ante)
+        cands = {"R": succ, "L": ante, "Rlast": succ[-1:], "Llast": ante[-1:]}[pos.search]
+        if pos.formula is not None:
+            f = self.formula(pos.formula, g)
+            cands = [p for p in cands if seq.at(p) == f]
+            if not cands:
+                raise TacticFailed(f"no formula {pos.formula.text} on the "
+                                   f"{'right' if pos.search.startswith('R') else 'left'}")
+        return cands
+
+    def at_some(self, node: Call, g: int, fn, side: str) -> list[int]:
+        """Run ``fn(pos)`` at the first candidate position where it applies."""
+        _, pos = self.split_args(node)
+        cands = self.candidates(node, g, pos, side)
+        if not cands:
+            raise TacticFailed("no formula to apply it to")
+        if len(cands) == 1:
+            return fn(cands[0])
+        reasons = []
+        for p in cands:
+            try:
+                with self.s.attempt():
+                    return fn(p)
+            except TacticFailed as exc:
+                reasons.append(f"{p}: {exc}")
+        raise TacticFailed("applies at no position (" + "; ".join(reasons[:3]) + ")")
+
+    def descendants(self, before: set[int]) -> list[int]:
+        return [h for h in self.s.goals() if h not in before]
+
+    def close_qe(self, goals) -> None:
+        for h in goals:
+            if not self.s.qe(h):
+                raise TacticFailed(f"QE: {self.s.notes.get(h, 'arithmetic failed')}")
+
+
+#: the tactic names the interpreter runs (besides nil/skip, doall, ?(t), t*, t | s, <( .. ))
+SUPPORTED = tuple(sorted(_TACTICS))
+
+
+def _check_supported(node) -> None:
+    """Raise UnsupportedTactic for the first tactic name we cannot run (before running any)."""
+    if isinstance(node, Call):
+        if node.name not in _TACTICS:
+            raise UnsupportedTactic(node.name, node.line, node.col)
+    elif isinstance(node, (Seq,)):
+        for t in node.items:
+            _check_supported(t)
+    elif isinstance(node, Either):
+        for t in node.alternatives:
+            _check_supported(t)
+    elif isinstance(node, Branch):
+        for _, t in node.cases:
+            _check_supported(t)
+    elif isinstance(node, (Repeat, Optional, DoAll)):
+        _check_supported(node.body)
+
+
+#: tactics written by ``dl export`` number positions as our kernel orders the sequent
+EXPORT_PREFIX = "dl export"
+
+
+def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
+               filename: str = "<tactic>", kx_order: bool | None = None) -> list[int]:
+    """Run a Bellerophon tactic (AST, text, or a TacticText) on goal ``gid``; returns the goals
+    it leaves open.  Raises UnsupportedTactic (before any step, for an unknown tactic name;
+    during the run for an unsupported argument shape), TacticFailed (message names the tactic
+    and its line:col) or ParseError (bad tactic text or a bad formula argument).
+
+    Positions are read in KeYmaera X's sequent order (``kx_order``), except for a tactic
+    written by ``dl export`` (its name, or the entry's first tactic's name, starts with
+    ``dl export``), whose positions are our kernel's."""
+    if kx_order is None:
+        name = getattr(tactic, "name", None)
+        if name is None and entry is not None and entry.tactic() is not None:
+            name = entry.tactic().name
+        kx_order = not (name or "").startswith(EXPORT_PREFIX)
+    if isinstance(tactic, str) or (hasattr(tactic, "text") and hasattr(tactic, "line")):
+        tactic = parse_tactic(tactic, filename=filename)
+    _check_supported(tactic)
+    it = Interpreter(session, entry, filename)
+    it.kx_positions = kx_order
+    return it.run(tactic, [gid])

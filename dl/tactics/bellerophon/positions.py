@@ -1,0 +1,34 @@
+"""Positions as KeYmaera X numbers them.
+
+KeYmaera X's propositional rules remove the formula they take apart and append the results at
+the end of each side; ours rewrite in place.  The interpreter keeps, per goal, the order
+KeYmaera X would have (:func:`kx_update`), so that ``implyR(1); andL(-1); ...`` names the
+formulas the author meant.  Only the numbering depends on it, never a proof step.
+"""
+from __future__ import annotations
+
+#: KeYmaera X's rules that remove the formula and append their results at the end of each
+#: side (``Sequent.updated(pos, Sequent)`` in its core); every other rule rewrites in place
+GLUE_RULES = frozenset({"notL", "notR", "andL", "orR", "implyR", "equivR"})
+
+
+def kx_update(before: tuple[tuple, tuple], after, glue: bool) -> tuple[tuple, tuple]:
+    """The new KeYmaera X order of a premise: formulas gone are dropped, new ones appended in
+    our order — except a one-for-one rewrite on a side by an in-place rule."""
+    out = []
+    for old, new in ((before[0], after.ante), (before[1], after.succ)):
+        rest = list(new)
+        kept = []
+        removed = []
+        for f in old:
+            if f in rest:
+                rest.remove(f)
+                kept.append(f)
+            else:
+                removed.append(f)
+                kept.append(None)
+        if not glue and len(removed) == 1 and len(rest) == 1:
+            kept = [rest[0] if f is None else f for f in kept]
+            rest = []
+        out.append(tuple(f for f in kept if f is not None) + tuple(rest))
+    return out[0], out[1]

@@ -1,0 +1,487 @@
+"""The tactic table: every Bellerophon tactic name we run, as a method of :class:`Tactics`.
+
+Each tactic is a kernel rule, a short fixed combination of kernel rules, or one of our own
+tactics (``auto``, ``prove_ode``, ``solve``); nothing here is trusted.  The methods run on an
+:class:`~dl.tactics.bellerophon.interpreter.Interpreter` (``self``), which supplies positions,
+argument parsing and the session.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from dl.printer import pretty
+from dl.semantics import all_vars, fresh_name
+from dl.syntax import (
+    And, Assign, AssignAny, Box, Choice, Cmp, Compose, Equiv, Exists, FalseF, Forall,
+    Imply, Minus, Not, ODE, Or, Term, Test, TrueF, Var,
+)
+from dl.tactics.bellerophon.syntax import Call, StrArg
+from dl.tactics.core import TacticFailed
+
+if TYPE_CHECKING:
+    from dl.tactics.bellerophon.interpreter import Interpreter
+
+
+class Tactics:
+    """The ``t_*`` tactic implementations (mixed into the interpreter)."""
+
+    # ── propositional and first-order ──
+    def t_rule(self, node: Call, g: int) -> list[int]:
+        rule, side = _SIMPLE[node.name]
+        return self.at_some(node, g, lambda p: self.apply(g, rule, p), side)
+
+    def t_hide(self, node: Call, g: int) -> list[int]:
+        side = {"hideL": "L", "hideR": "R"}.get(node.name, "RL")
+
+        def run(p):
+            if (side == "L" and p > 0) or (side == "R" and p < 0):
+                raise TacticFailed(f"{node.name} needs an {'antecedent' if side == 'L' else 'succedent'} position")
+            return self.apply(g, "hide", p)
+        return self.at_some(node, g, run, side)
+
+    def t_assignb(self, node: Call, g: int) -> list[int]:
+        def run(p):
+            try:
+                with self.s.attempt():
+                    return self.apply(g, "assignb", p)
+            except TacticFailed:
+                return self.apply(g, "assignb_eq", p)
+        return self.at_some(node, g, run, "RL")
+
+    def t_quant_inst(self, node: Call, g: int) -> list[int]:
+        """allL(θ, pos) / existsR(θ, pos); without θ the variable itself.  existsR on a formula
+        whose variable is bound inside (e.g. after dG) keeps the witness as ``[x:=θ]P``."""
+        other, _ = self.split_args(node)
+        kind = Forall if node.name == "allL" else Exists
+        side = "L" if node.name == "allL" else "R"
+
+        def run(p):
+            f = self.s.sequent(g).at(p)
+            if not isinstance(f, kind):
+                raise TacticFailed(f"position {p} holds {f}, not a{'' if kind is Forall else 'n'} "
+                                   f"{'universal' if kind is Forall else 'existential'} quantifier")
+            t = self.term(other[0], g) if other else Var(f.names[0])
+            try:
+                with self.s.attempt():
+                    return self.apply(g, node.name, p, t)
+            except TacticFailed:
+                if node.name != "existsR":
+                    raise
+                return self.apply(g, "existsR_assign", p, t)
+        return self.at_some(node, g, run, side)
+
+    def t_cut(self, node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if len(other) != 1:
+            raise TacticFailed("cut takes one formula")
+        c = self.formula(other[0], g)
+        show, use = self.apply(g, "cut", c, labels=[f"cut {_short(c)}", ""], kx=["Show", "Use"])
+        return [use, show]
+
+    def t_ghost(self, node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if not other or len(other) > 2:
+            raise TacticFailed("discreteGhost takes a term and an optional ghost name")
+        t = self.term(other[0], g)
+        names = self.s.sequent(g).names() | all_vars(t)
+        if len(other) == 2:
+            if not isinstance(other[1], StrArg) or not other[1].text.strip().isidentifier():
+                raise TacticFailed(f"the ghost name must be a variable, got {other[1]}")
+            name = other[1].text.strip()
+        else:
+            name = fresh_name(t.name if isinstance(t, Var) else "z", set(names) | {getattr(t, "name", "z")})
+        return self.apply(g, "ghost", name, t)
+
+    # ── closing ──
+    def t_id(self, node: Call, g: int) -> list[int]:
+        seq = self.s.sequent(g)
+        for i, a in enumerate(seq.ante):
+            for j, b in enumerate(seq.succ):
+                if a == b:
+                    return self.apply(g, "close", -(i + 1), j + 1)
+        if node.name == "close":
+            for j, b in enumerate(seq.succ):
+                if isinstance(b, TrueF):
+                    return self.apply(g, "close_true", j + 1)
+            for i, a in enumerate(seq.ante):
+                if isinstance(a, FalseF):
+                    return self.apply(g, "close_false", -(i + 1))
+        raise TacticFailed("no formula occurs on both sides")
+
+    def t_close_const(self, node: Call, g: int) -> list[int]:
+        rule, side = ("close_true", "R") if node.name == "closeTrue" else ("close_false", "L")
+        return self.at_some(node, g, lambda p: self.apply(g, rule, p), side)
+
+    def t_qe(self, node: Call, g: int) -> list[int]:
+        self.close_qe([g])
+        return []
+
+    def t_nil(self, node: Call, g: int) -> list[int]:
+        return [g]
+
+    def t_done(self, node: Call, g: int) -> list[int]:
+        raise TacticFailed("the goal is not closed")
+
+    def t_prop(self, node: Call, g: int) -> list[int]:
+        work, out = [g], []
+        steps = 0
+        while work:
+            h = work.pop(0)
+            steps += 1
+            new = None if steps > 5000 else _prop_step(self, h)
+            if new is None:
+                out.append(h)
+            else:
+                work[:0] = new
+        return out
+
+    def t_unfold(self, node: Call, g: int) -> list[int]:
+        work, out = [g], []
+        steps = 0
+        while work:
+            h = work.pop(0)
+            steps += 1
+            new = None if steps > 5000 else _unfold_step(self, h)
+            if new is None:
+                out.append(h)
+            else:
+                work[:0] = new
+        return out
+
+    def t_auto(self, node: Call, g: int) -> list[int]:
+        from dl.tactics.auto import auto
+        before = set(self.s.goals()) - {g}
+        auto(self.s, g)
+        return self.descendants(before)
+
+    # ── programs ──
+    def t_loop(self, node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if len(other) != 1:
+            raise TacticFailed("loop takes an invariant and a position")
+        inv = self.formula(other[0], g)
+
+        def run(p):
+            h = self._split_constant_conjuncts(g, p)
+            init, step, post = self.apply(h, "loop", p, inv, labels=["Init", "Step", "Post"],
+                                          kx=["Init", "Step", "Post"])
+            return [init, post, step]          # KeYmaera X's order
+        return self.at_some(node, g, run, "R")
+
+    def _split_constant_conjuncts(self, g: int, p: int) -> int:
+        """KeYmaera X's loop keeps the constant conjuncts of the context (``g>0`` inside
+        ``x>=0 & g>0``); our loop rule keeps whole constant formulas, so split (andL) every
+        antecedent conjunction that has a constant conjunct first."""
+        from dl.semantics import bound_vars, free_vars
+        changed = bound_vars(self.s.sequent(g).at(p).program)
+        for _ in range(100):
+            seq = self.s.sequent(g)
+            for i, f in enumerate(seq.ante):
+                if isinstance(f, And) and free_vars(f) & changed and any(
+                        not (free_vars(c) & changed) for c in _conj_list(f)):
+                    (g,) = self.apply(g, "andL", -(i + 1))
+                    break
+            else:
+                return g
+        return g
+
+    # ── ODEs ──
+    def t_dC(self, node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if len(other) != 1:
+            raise TacticFailed(f"{node.name} takes one formula and a position")
+        c = self.formula(other[0], g)
+
+        def run(p):
+            show, use = self.apply(g, "dC", p, c, labels=[f"dC {_short(c)}", ""], kx=["Show", "Use"])
+            if node.name == "diffInvariant":
+                init, step = self.apply(show, "dI", p, labels=["dI init", "dI step"])
+                self.close_qe([init, step])
+                return [use]
+            return [use, show]
+        return self.at_some(node, g, run, "R")
+
+    def t_dI(self, node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if other and not (len(other) == 1 and isinstance(other[0], StrArg)
+                          and other[0].text.strip("'") in ("full", "diffInd", "none", "cex")):
+            raise self.unsupported(node, "dI with arguments other than a position")
+
+        def run(p):
+            init, step = self.apply(g, "dI", p, labels=["dI init", "dI step"])
+            self.close_qe([init, step])
+            return []
+        return self.at_some(node, g, run, "R")
+
+    def t_dIRule(self, node: Call, g: int) -> list[int]:
+        return self.at_some(node, g, lambda p: self.apply(g, "dI", p, labels=["dI init", "dI step"],
+                                                          kx=["Init", "Step"]), "R")
+
+    def t_dbx(self, node: Call, g: int) -> list[int]:
+        from dl.arith import sympy_bridge
+        other, _ = self.split_args(node)
+
+        def run(p):
+            f = self.s.sequent(g).at(p)
+            if other:
+                cof = self.term(other[0], g)
+            else:
+                if not (isinstance(f, Box) and isinstance(f.program, ODE) and isinstance(f.body, Cmp)):
+                    raise TacticFailed("dbx needs [x'=f&Q] p~q")
+                c = f.body
+                diff = Minus(c.left, c.right) if c.op in ("=", ">=", ">") else Minus(c.right, c.left)
+                cof = sympy_bridge.darboux_cofactor(diff, f.program)
+                if cof is None:
+                    raise TacticFailed("no Darboux cofactor found")
+            init, step = self.apply(g, "dbx", p, cof, labels=["dbx init", "Darboux step"])
+            self.close_qe([init, step])
+            return []
+        return self.at_some(node, g, run, "R")
+
+    def t_barrier(self, node: Call, g: int) -> list[int]:
+        def run(p):
+            init, step = self.apply(g, "barrier", p, labels=["barrier init", "barrier step"])
+            self.close_qe([init, step])
+            return []
+        return self.at_some(node, g, run, "R")
+
+    def t_dG(self, node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if not other or len(other) > 2:
+            raise TacticFailed('dG takes "{y\'=a*y+b}", an optional postcondition and a position')
+        text = other[0].text.strip() if isinstance(other[0], StrArg) else ""
+        if not text.startswith("{"):
+            text = "{" + text + "}"
+        prog = self._parse(StrArg(text, other[0].line, other[0].col), g, "program")
+        if not isinstance(prog, ODE) or len(prog.equations) != 1:
+            raise TacticFailed(f"dG needs one ghost equation y'=a*y+b, got {other[0]}")
+        y, rhs = prog.equations[0]
+        a, b = _linear_in(rhs, y)
+
+        def run(p):
+            f = self.s.sequent(g).at(p)
+            if len(other) == 2:
+                post = self.formula(other[1], g)
+                if not isinstance(f, Box) or post != f.body:
+                    raise self.unsupported(node, "dG with a new postcondition (only the ghost "
+                                                 "with the same postcondition is supported)")
+            return self.apply(g, "dG", p, y, a, b)
+        return self.at_some(node, g, run, "R")
+
+    def t_ODE(self, node: Call, g: int) -> list[int]:
+        from dl.tactics.auto import prove_ode
+
+        def run(p):
+            f = self.s.sequent(g).at(p)
+            if not (isinstance(f, Box) and isinstance(f.program, ODE)):
+                raise TacticFailed(f"position {p} holds {f}, not [x'=f&Q]P")
+            before = set(self.s.goals()) - {g}
+            prove_ode(self.s, g, p)
+            left = self.descendants(before)
+            if left:
+                raise TacticFailed("could not prove the ODE property: "
+                                   + self.s.notes.get(left[0], "not proved"))
+            return []
+        return self.at_some(node, g, run, "R")
+
+    def t_MR(self, node: Call, g: int) -> list[int]:
+        """``MR("Q", pos)``: monotonicity, ``[a]P`` from ``[a]Q`` and ``Q ⊢ P`` (in that order,
+        as in KeYmaera X)."""
+        other, _ = self.split_args(node)
+        if len(other) != 1:
+            raise TacticFailed("MR takes a formula and a position")
+        q = self.formula(other[0], g)
+        return self.at_some(node, g, lambda p: self.apply(
+            g, "monotone", p, q, labels=[f"MR {_short(q)}", f"{_short(q)} implies"],
+            kx=["Use Q->P", "Show [a]Q"]), "R")      # KeYmaera X's labels, in its order
+
+    def t_propClose(self, node: Call, g: int) -> list[int]:
+        """``propClose``: propositional reasoning that must close the goal."""
+        left = self.t_prop(node, g)
+        if left:
+            raise TacticFailed("propositional reasoning does not close the goal")
+        return []
+
+    def t_noop(self, node: Call, g: int) -> list[int]:
+        """Tactics that change nothing here: ``expand``/``expandAllDefs`` (definitions are
+        expanded when the entry is read), ``useSolver``, ``print``."""
+        return [g]
+
+    def t_derive(self, node: Call, g: int) -> list[int]:
+        """``derive``/``Dassignb`` after ``dIRule``: our dI premise already has the derivative
+        with the ODE plugged in, so there is nothing left to do — unless a differential symbol
+        is still there, which we cannot rewrite."""
+        from dl.semantics import mentions_differential
+        seq = self.s.sequent(g)
+        if any(mentions_differential(f) for f in seq.ante + seq.succ):
+            raise self.unsupported(node, "differential symbols outside a dI step")
+        return [g]
+
+    def t_chase(self, node: Call, g: int) -> list[int]:
+        """``chase(pos)``: execute the program at pos (;, ?, :=, :*) as far as it goes without
+        splitting the goal; a choice becomes a conjunction of boxes, as in KeYmaera X.  Only at
+        the top level: it stops at the implication a test leaves, and at the conjunction a
+        choice leaves (KeYmaera X goes on inside them)."""
+        def run(p):
+            f = self.s.sequent(g).at(p)
+            if not isinstance(f, Box):
+                raise TacticFailed(f"position {p} holds {f}, not a box")
+            h = g
+            for _ in range(200):
+                f = self.s.sequent(h).at(p)
+                if not isinstance(f, Box):
+                    break
+                a = f.program
+                rule = {Compose: "composeb", Test: "testb", AssignAny: "randomb",
+                        Choice: "choiceb"}.get(type(a))
+                if isinstance(a, Assign):
+                    try:
+                        with self.s.attempt():
+                            (h,) = self.apply(h, "assignb", p)
+                        continue
+                    except TacticFailed:
+                        (h,) = self.apply(h, "assignb_eq", p)
+                        continue
+                if rule is None:
+                    break
+                (h,) = self.apply(h, rule, p)
+                if rule == "choiceb":
+                    break
+            return [h]
+        return self.at_some(node, g, run, "RL")
+
+    def t_solve(self, node: Call, g: int) -> list[int]:
+        from dl.tactics.auto import solve
+
+        def run(p):
+            f = self.s.sequent(g).at(p)
+            if not (isinstance(f, Box) and isinstance(f.program, ODE)):
+                raise TacticFailed(f"position {p} holds {f}, not [x'=f&Q]P")
+            before = set(self.s.goals()) - {g}
+            solve(self.s, g, p)
+            return self.descendants(before)
+        return self.at_some(node, g, run, "R")
+
+
+def _conj_list(f) -> list:
+    return _conj_list(f.left) + _conj_list(f.right) if isinstance(f, And) else [f]
+
+
+def _short(f, limit: int = 40) -> str:
+    text = pretty(f)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _linear_in(rhs: Term, y: str) -> tuple[Term, Term]:
+    """``rhs`` as ``a*y + b`` with a, b free of y."""
+    import sympy
+    from dl.arith import sympy_bridge
+    try:
+        e = sympy.expand(sympy_bridge.to_sympy(rhs))
+        ys = sympy.Symbol(y, real=True)
+        a = sympy.diff(e, ys)
+        b = sympy.expand(e - a * ys)
+        if ys in a.free_symbols or ys in b.free_symbols:
+            raise TacticFailed(f"dG: {pretty(rhs)} is not linear in {y}")
+        return sympy_bridge.from_sympy(sympy.simplify(a)), sympy_bridge.from_sympy(b)
+    except (sympy_bridge.NotPolynomial, TypeError, ValueError) as exc:
+        raise TacticFailed(f"dG: cannot read {pretty(rhs)} as a*{y}+b: {exc}") from None
+
+
+def _prop_step(it: "Interpreter", g: int):
+    """One propositional step on g (or None if nothing applies)."""
+    seq = it.s.sequent(g)
+    for i, a in enumerate(seq.ante):
+        for j, b in enumerate(seq.succ):
+            if a == b:
+                return it.apply(g, "close", -(i + 1), j + 1)
+    for j, b in enumerate(seq.succ):
+        if isinstance(b, TrueF):
+            return it.apply(g, "close_true", j + 1)
+    for i, a in enumerate(seq.ante):
+        if isinstance(a, FalseF):
+            return it.apply(g, "close_false", -(i + 1))
+    rules_l = ((And, "andL"), (Not, "notL"), (Or, "orL"), (Imply, "implyL"), (Equiv, "equivL"))
+    rules_r = ((Imply, "implyR"), (Not, "notR"), (Or, "orR"), (And, "andR"), (Equiv, "equivR"))
+    for kinds, side in ((rules_l[:2], "L"), (rules_r[:3], "R"), (rules_l[2:], "L"), (rules_r[3:], "R")):
+        fs = seq.ante if side == "L" else seq.succ
+        for i, f in enumerate(fs):
+            for kind, rule in kinds:
+                if isinstance(f, kind):
+                    return it.apply(g, rule, -(i + 1) if side == "L" else i + 1)
+    return None
+
+
+def _unfold_step(it: "Interpreter", g: int):
+    """One step of unfolding program structure and non-branching propositional structure."""
+    seq = it.s.sequent(g)
+    for i, f in enumerate(seq.ante):
+        if isinstance(f, And):
+            return it.apply(g, "andL", -(i + 1))
+        if isinstance(f, Exists):
+            return it.apply(g, "existsL", -(i + 1))
+        if isinstance(f, Not):
+            return it.apply(g, "notL", -(i + 1))
+    for i, f in enumerate(seq.succ):
+        p = i + 1
+        if isinstance(f, Imply):
+            return it.apply(g, "implyR", p)
+        if isinstance(f, Not):
+            return it.apply(g, "notR", p)
+        if isinstance(f, Or):
+            return it.apply(g, "orR", p)
+        if isinstance(f, Forall):
+            return it.apply(g, "allR", p)
+        if isinstance(f, Box):
+            a = f.program
+            if isinstance(a, Compose):
+                return it.apply(g, "composeb", p)
+            if isinstance(a, Choice):
+                (h,) = it.apply(g, "choiceb", p)
+                return it.apply(h, "andR", p)
+            if isinstance(a, Test):
+                return it.apply(g, "testb", p)
+            if isinstance(a, AssignAny):
+                return it.apply(g, "randomb", p)
+            if isinstance(a, Assign):
+                try:
+                    with it.s.attempt():
+                        return it.apply(g, "assignb", p)
+                except TacticFailed:
+                    return it.apply(g, "assignb_eq", p)
+    return None
+
+
+# name -> (kernel rule, side searched when no position is given)
+_SIMPLE = {
+    "implyR": ("implyR", "R"), "implyL": ("implyL", "L"), "andL": ("andL", "L"),
+    "andR": ("andR", "R"), "orL": ("orL", "L"), "orR": ("orR", "R"), "notL": ("notL", "L"),
+    "notR": ("notR", "R"), "equivL": ("equivL", "L"), "equivR": ("equivR", "R"),
+    "allR": ("allR", "R"), "existsL": ("existsL", "L"), "composeb": ("composeb", "RL"),
+    "choiceb": ("choiceb", "RL"), "testb": ("testb", "RL"), "randomb": ("randomb", "RL"),
+    "assignEquality": ("assignb_eq", "RL"), "dW": ("dW", "R"), "boxAnd": ("box_and", "RL"),
+    "V": ("vacuous", "R"), "GV": ("godel", "R"), "diamond": ("diamond", "RL"),
+}
+
+_TACTICS: dict[str, tuple[str, str]] = {name: ("t_rule", side) for name, (_, side) in _SIMPLE.items()}
+_TACTICS.update({
+    "hideL": ("t_hide", "L"), "hideR": ("t_hide", "R"), "hide": ("t_hide", "RL"),
+    "assignb": ("t_assignb", "RL"),
+    "allL": ("t_quant_inst", "L"), "existsR": ("t_quant_inst", "R"),
+    "cut": ("t_cut", ""), "discreteGhost": ("t_ghost", ""),
+    "id": ("t_id", ""), "closeId": ("t_id", ""), "close": ("t_id", ""),
+    "closeTrue": ("t_close_const", "R"), "closeFalse": ("t_close_const", "L"),
+    "QE": ("t_qe", ""), "RCF": ("t_qe", ""), "smartQE": ("t_qe", ""),
+    "prop": ("t_prop", ""), "unfold": ("t_unfold", ""), "normalize": ("t_unfold", ""),
+    "auto": ("t_auto", ""), "master": ("t_auto", ""), "autoClose": ("t_auto", ""),
+    "loop": ("t_loop", "R"),
+    "dC": ("t_dC", "R"), "diffInvariant": ("t_dC", "R"),
+    "dI": ("t_dI", "R"), "dIRule": ("t_dIRule", "R"),
+    "dbx": ("t_dbx", "R"), "barrier": ("t_barrier", "R"),
+    "dG": ("t_dG", "R"), "ODE": ("t_ODE", "R"), "solve": ("t_solve", "R"),
+    "done": ("t_done", ""),
+    "MR": ("t_MR", "R"), "solveEnd": ("t_solve", "R"), "dIClose": ("t_dI", "R"),
+    "expand": ("t_noop", ""), "expandAllDefs": ("t_noop", ""), "useSolver": ("t_noop", ""),
+    "print": ("t_noop", ""), "derive": ("t_derive", ""), "Dassignb": ("t_derive", ""),
+    "chase": ("t_chase", "RL"), "propClose": ("t_propClose", ""),
+})
