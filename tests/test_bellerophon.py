@@ -356,12 +356,13 @@ def test_noop_tactics_and_derive_after_dIRule():
     assert s.proved
 
 
-def test_sub_positions_fall_back_and_say_where():
+def test_a_failing_sub_position_step_falls_back_and_says_where():
+    # (sub-positions themselves run: tests/test_bellerophon_subpositions.py)
     entry = parse_archive('''ArchiveEntry "sub"
 ProgramVariables Real x; End.
 Problem x>=0 -> [x:=x+1;][x:=x+1;]x>=0 End.
-Tactic "t" implyR(1) ; assignb(1.1) ; assignb(1) ; QE End.
+Tactic "t" implyR(1) ; hideR(1.1) ; assignb(1) ; QE End.
 End.''', "sub.kyx").entries[0]
     res = verify_entry_with_tactic(entry, filename="sub.kyx")
     assert res.status == "proved" and res.method.startswith("auto")
-    assert "assignb(1.1) line 4" in res.message and "sub-position 1.1" in res.message
+    assert "hideR(1.1) line 4" in res.message and "sub-position" in res.message

@@ -7,6 +7,7 @@ from dl.parse import ParseError, Scope, expand, parse_formula, parse_program, pa
 from dl.syntax import Formula, Term
 from dl.tactics.bellerophon.positions import GLUE_RULES, kx_update
 from dl.tactics.bellerophon.reader import parse_tactic
+from dl.tactics.bellerophon.subpositions import run_at_subposition
 from dl.tactics.bellerophon.syntax import (
     Branch, Call, DoAll, Either, Nil, Optional, PosArg, Repeat, Seq, StrArg, UnsupportedTactic,
     _Failed,
@@ -141,8 +142,11 @@ class Interpreter(Tactics):
         if spec is None:
             raise UnsupportedTactic(node.name, node.line, node.col)
         method, _side = spec
+        sub = [a for a in node.args if isinstance(a, PosArg) and a.sub]
         try:
             with self.s.attempt():
+                if sub:
+                    return run_at_subposition(self, node, g, sub[0])
                 return getattr(self, method)(node, g)
         except _Failed:
             raise

@@ -260,12 +260,17 @@ class Tactics:
 
         def run(p):
             f = self.s.sequent(g).at(p)
-            if len(other) == 2:
-                post = self.formula(other[1], g)
-                if not isinstance(f, Box) or post != f.body:
-                    raise self.unsupported(node, "dG with a new postcondition (only the ghost "
-                                                 "with the same postcondition is supported)")
-            return self.apply(g, "dG", p, y, a, b)
+            post = self.formula(other[1], g) if len(other) == 2 else None
+            (h,) = self.apply(g, "dG", p, y, a, b)
+            if post is None or not isinstance(f, Box) or post == f.body:
+                return [h]
+            # a new postcondition R (about the ghost too): ∃y [x'=f,y'=g]R implies the goal
+            # when R → P is valid — contextual monotonicity under ∃y and the box, its
+            # premise proved by arithmetic with no context (KeYmaera X proves P ↔ ∃y R)
+            main, side = self.apply(h, "CMon", p, (0, 1), post,
+                                    labels=["", f"dG: {_short(post)} implies {_short(f.body)}"])
+            self.close_qe([side])
+            return [main]
         return self.at_some(node, g, run, "R")
 
     def t_ODE(self, node: Call, g: int) -> list[int]:

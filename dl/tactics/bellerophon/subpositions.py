@@ -1,0 +1,200 @@
+"""Tactics at positions inside a formula (``solve(1.1)``, ``choiceb(1.1.0)``, ``dI(1.0)``).
+
+KeYmaera X applies an axiom at a sub-position by proving the axiom's instance and rewriting
+in context.  We do the same through the kernel's contextual rules (:mod:`dl.kernel.congruence`):
+the formula ``A`` at the sub-position is replaced by ``B``, and the justification is proved
+as a goal of its own **with empty context** — ``⊢ A ↔ B`` for CE, ``⊢ B → A`` for CMon (a
+positive hole).  Three families:
+
+* **equivalences** (``composeb``, ``choiceb``, ``testb``, ``assignb``, ``boxAnd``,
+  ``randomb``): B is what the kernel rule makes of A at the top level; ``⊢ A ↔ B`` is proved
+  by ↔R and the same rule on each side, closed propositionally;
+* **ODE steps** that only strengthen (``dI``/``dIClose``/``diffInd``: B is ``Q → P``;
+  ``solve``: B is ``∀t≥0 (Q(x(t)) → P(x(t)))`` with the ODE's polynomial solution, the
+  domain checked at the end point only): ``⊢ B → A`` by dI, or by the solution cuts;
+* anything else that **proves A outright** from no assumptions (``dIClose``, ``ODE``,
+  ``master``, ``QE`` …): ``⊢ A ↔ true``, and A is replaced by ``true``.
+
+A justification that does not prove rolls everything back: the step fails, never unsound.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from dl.kernel import Provable, RuleError, Sequent
+from dl.kernel.congruence import subformula
+from dl.semantics import free_vars, fresh_name, is_first_order, substitute
+from dl.syntax import (
+    TRUE, Box, Cmp, Exists, Forall, Formula, Imply, Number, ODE, TrueF, Var,
+)
+from dl.tactics.bellerophon.syntax import Call, PosArg
+from dl.tactics.core import TacticFailed
+
+if TYPE_CHECKING:
+    from dl.tactics.bellerophon.interpreter import Interpreter
+
+#: tactic name -> the kernel rule whose top-level step is an equivalence A ↔ B
+EQUIVALENCE_RULES = {"composeb": "composeb", "choiceb": "choiceb", "testb": "testb",
+                     "assignb": "assignb", "boxAnd": "box_and", "randomb": "randomb"}
+_DI = ("dI", "dIClose", "diffInd", "dIRule")
+
+
+def our_path(f: Formula, kx_path: tuple[int, ...]) -> tuple[int, ...]:
+    """KeYmaera X's path into ``f`` as a path of our syntax tree.  KeYmaera X's quantifiers
+    bind one variable each, ours several: ``\\forall x \\forall y P`` is one node here, so the
+    extra ``0`` steps into the inner quantifiers are absorbed."""
+    out: list[int] = []
+    steps = list(kx_path)
+    while steps:
+        i = steps.pop(0)
+        if isinstance(f, (Forall, Exists)) and i == 0:
+            for _ in range(len(f.names) - 1):
+                if not steps or steps.pop(0) != 0:
+                    raise TacticFailed(f"the sub-position points between the variables of {f}")
+        out.append(i)
+        try:
+            f, _ = subformula(f, (i,))
+        except RuleError as exc:
+            raise TacticFailed(str(exc)) from None
+    return tuple(out)
+
+
+def run_at_subposition(it: "Interpreter", node: Call, g: int, pos: PosArg) -> list[int]:
+    """Run the tactic ``node`` at the sub-position ``pos`` of goal ``g``."""
+    p = it.our_position(g, pos.base)
+    whole = it.s.sequent(g).at(p)
+    path = our_path(whole, pos.sub)
+    a, polarity = subformula(whole, path)
+    name = node.name
+    if name in EQUIVALENCE_RULES:
+        return _by_equivalence(it, g, p, path, a, EQUIVALENCE_RULES[name])
+    if name == "solve" or name == "solveEnd":
+        if polarity <= 0 or (p < 0):
+            raise it.unsupported(node, "solve at a sub-position that is not positive")
+        return _by_solution(it, g, p, path, a)
+    if name in _DI and isinstance(a, Box) and isinstance(a.program, ODE) and polarity > 0 and p > 0:
+        try:
+            with it.s.attempt():
+                return _by_dI(it, g, p, path, a)
+        except TacticFailed:
+            if name != "dIClose":
+                raise
+    return _by_closing(it, node, g, p, path, a)
+
+
+def _by_equivalence(it, g, p, path, a, rule) -> list[int]:
+    try:
+        (b_seq,) = Provable.start(Sequent((), (a,))).apply(0, rule, 1).subgoals
+    except (RuleError, ValueError) as exc:
+        raise TacticFailed(str(exc)) from None
+    if b_seq.ante or len(b_seq.succ) != 1:
+        raise TacticFailed(f"{rule} on {a} is not a rewrite in place")
+    b = b_seq.succ[0]
+    main, side = it.apply(g, "CE", p, path, b, labels=["", f"{rule} as an equivalence"])
+    left, right = it.apply(side, "equivR", 1)          # A ⊢ B   and   B ⊢ A
+    (h,) = it.apply(left, rule, -1)
+    _close_prop(it, h)
+    (h,) = it.apply(right, rule, 1)
+    _close_prop(it, h)
+    return [main]
+
+
+def _close_prop(it, h) -> None:
+    from dl.tactics.bellerophon.tactics import _prop_step
+    work = [h]
+    for _ in range(200):
+        if not work:
+            return
+        k = work.pop(0)
+        new = _prop_step(it, k)
+        if new is None:
+            raise TacticFailed(f"the rewrite does not close: {it.s.sequent(k)}")
+        work[:0] = new
+    raise TacticFailed("the rewrite does not close")
+
+
+def _by_dI(it, g, p, path, a: Box) -> list[int]:
+    """``[x'=f&Q]P`` ← ``Q → P`` when the derivative condition holds everywhere in Q."""
+    ode: ODE = a.program
+    b = a.body if isinstance(ode.domain, TrueF) else Imply(ode.domain, a.body)
+    main, side = it.apply(g, "CMon", p, path, b, labels=["", "dI at a sub-position"])
+    (h,) = it.apply(side, "implyR", 1)
+    init, step = it.apply(h, "dI", 1, labels=["dI init", "dI step"])
+    it.close_qe([init, step])
+    return [main]
+
+
+def _by_solution(it, g, p, path, a) -> list[int]:
+    """``[x'=f&Q]P`` ← ``∀t (t≥0 → (Q → P)(x(t)))``: P and Q at the end of every run, which
+    implies the box because the end point of each run is on the solution."""
+    from dl.arith import sympy_bridge
+    from dl.tactics.auto import _solution_cuts
+
+    if not (isinstance(a, Box) and isinstance(a.program, ODE)):
+        raise TacticFailed(f"{a} is not [x'=f&Q]P")
+    ode: ODE = a.program
+    if not (is_first_order(a.body) and is_first_order(ode.domain)):
+        raise TacticFailed("solve at a sub-position needs a first-order postcondition")
+    names = set(it.s.sequent(g).names())
+    t = fresh_name("t", names)
+    sol = sympy_bridge.polynomial_solution(ode, t, {x: x for x in ode.variables})
+    if sol is None:
+        raise TacticFailed("no polynomial solution")
+    at_t = substitute(Imply(ode.domain, a.body) if not isinstance(ode.domain, TrueF) else a.body,
+                      sol)
+    b = Forall((t,), Imply(Cmp(">=", Var(t), Number(0)), at_t))
+    main, side = it.apply(g, "CMon", p, path, b, labels=["", "solve at a sub-position"])
+    (h,) = it.apply(side, "implyR", 1)                 # B ⊢ [x'=f&Q]P
+    # B speaks of the initial state: restate it about ghosts x0 = x, which the ODE keeps
+    initial = {}
+    for x in ode.variables:
+        x0 = fresh_name(x, names | {t})
+        names.add(x0)
+        initial[x] = x0
+        (h,) = it.apply(h, "ghost", x0, Var(x))
+    b0 = substitute(b, {x: Var(x0) for x, x0 in initial.items()})
+    show, h = it.apply(h, "cut", b0, labels=["solve: the solution from the start", ""])
+    # show: B, x0=x ⊢ B(x0): fix t, instantiate B with it, arithmetic
+    (k,) = it.apply(show, "allR", len(it.s.sequent(show).succ))
+    t1 = _instantiated_name(it.s.sequent(k), b0, t)
+    bpos = -(it.s.sequent(k).ante.index(b) + 1)
+    (k,) = it.apply(k, "allL", bpos, Var(t1))
+    it.close_qe([k])
+    (h,) = it.apply(h, "hide", -(it.s.sequent(h).ante.index(b) + 1))
+    h = _solution_cuts(it.s, h, 1)
+    clock = _clock_of(it.s.sequent(h).at(1), ode)
+    (h,) = it.apply(h, "dW", 1, labels=["solve: at the end point"])
+    (h,) = it.apply(h, "allL", -(it.s.sequent(h).ante.index(b0) + 1), Var(clock))
+    it.close_qe([h])
+    return [main]
+
+
+def _instantiated_name(seq: Sequent, b0: Forall, t: str) -> str:
+    """The variable allR chose for ``t`` (the one free in the new succedent formula)."""
+    inner = seq.succ[-1]
+    fresh = free_vars(inner) - free_vars(b0)
+    if len(fresh) != 1:
+        raise TacticFailed("solve: cannot find the instantiated time")
+    return next(iter(fresh))
+
+
+def _clock_of(f: Formula, ode: ODE) -> str:
+    """The clock the solution cuts added to the ODE (the one new variable, ``s' = 1``)."""
+    new = [x for x, rhs in f.program.equations if x not in ode.variables]
+    if len(new) != 1:
+        raise TacticFailed("solve: no clock after the solution cuts")
+    return new[0]
+
+
+def _by_closing(it, node: Call, g, p, path, a) -> list[int]:
+    """The tactic proves A with no assumptions: A ↔ true, and A becomes true."""
+    main, side = it.apply(g, "CE", p, path, TRUE, labels=["", f"{node.name} at a sub-position"])
+    left, right = it.apply(side, "equivR", 1)          # A ⊢ true   and   true ⊢ A
+    it.apply(left, "close_true", 1)
+    (h,) = it.apply(right, "hide", -1)
+    top = Call(node.name, tuple(x for x in node.args if not isinstance(x, PosArg))
+               + (PosArg(1, line=node.line, col=node.col),), node.line, node.col)
+    left_open = it.run(top, [h])
+    if left_open:
+        raise TacticFailed(f"{node.name} does not prove {a} on its own (needed at a sub-position)")
+    return [main]

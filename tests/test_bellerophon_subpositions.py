@@ -1,0 +1,88 @@
+"""Bellerophon tactics at positions inside formulas (``solve(1.1)``, ``testb(1.0.1)``,
+``dI(1.0)``) and ``dG`` with a new postcondition: each runs as written, by contextual
+rewriting in the kernel (CE/CMon), and the proof replays; a false variant is not proved."""
+from pathlib import Path
+
+import pytest
+
+from dl.kernel import replay
+from dl.parse import parse_archive, parse_formula
+from dl.syntax import Forall
+from dl.tactics.bellerophon import run_tactic
+from dl.tactics.bellerophon.subpositions import our_path
+from dl.tactics.core import ProofSession, TacticFailed
+from dl.verify import verify_file
+
+ARCHIVE = Path(__file__).resolve().parent / "corpus" / "auto_archives" / "subpositions.kyx"
+
+
+@pytest.fixture(scope="module")
+def results():
+    res = verify_file(ARCHIVE, timeout=20)
+    assert not res.error, res.error
+    return {e.name: e for e in res.entries}
+
+
+def _names(prefix_false: bool):
+    names = [e.name for e in parse_archive(ARCHIVE.read_text(), ARCHIVE.name).entries]
+    return [n for n in names if n.startswith("Sub/False") == prefix_false]
+
+
+@pytest.mark.parametrize("name", _names(False))
+def test_tactic_at_a_sub_position_runs_as_written(results, name):
+    e = results[name]
+    assert e.status == "proved", e.message
+    assert e.method.startswith("Bellerophon"), e.message      # not the fallback to auto
+
+
+@pytest.mark.parametrize("name", _names(True))
+def test_false_variant_is_not_proved(results, name):
+    e = results[name]
+    assert e.status != "proved"
+    assert "replay stopped" in e.message                       # the tactic itself failed
+
+
+def _run(formula: str, tactic: str) -> ProofSession:
+    s = ProofSession(parse_formula(formula))
+    left = run_tactic(s, s.goals()[0], tactic)
+    assert not left, [str(s.sequent(g)) for g in left]
+    return s
+
+
+def test_the_proof_replays_through_the_kernel():
+    s = _run("v>=0 -> [{a:=1; ++ a:=0;}][?a>=0;](v+a>=0)",
+             "implyR(1) ; choiceb(1) ; testb(1.0.1) ; testb(1.1.1) ; assignb(1.0) ; assignb(1.1) ; QE")
+    p = s.provable
+    assert p.proved and {st.rule for st in p.steps} >= {"CE"}
+    assert replay(p.conclusion, p.steps).proved
+
+
+def test_dG_with_a_postcondition_uses_monotonicity_under_the_ghost():
+    s = _run("x>1 -> [{x'=-x}]x>0", 'implyR(1) ; dG("y\'=1/2*y", "x*y^2=1", 1) ; dI(1.0) ; QE')
+    assert [st.rule for st in s.provable.steps].count("CMon") == 2
+
+
+def test_dG_postcondition_that_does_not_imply_the_goal_fails():
+    with pytest.raises(TacticFailed):
+        _run("x>1 -> [{x'=-x}]x>0", 'implyR(1) ; dG("y\'=1/2*y", "x*y^2=-1", 1) ; dI(1.0) ; QE')
+
+
+def test_solve_at_a_negative_position_is_refused():
+    # [ODE]P left of an implication: replacing it by a stronger formula would be unsound
+    from dl.tactics.bellerophon import UnsupportedTactic
+    with pytest.raises((TacticFailed, UnsupportedTactic)):
+        _run("[{x'=1}]x>0 -> x>0", "solve(1.0)")
+
+
+def test_a_tactic_that_needs_the_context_cannot_use_it_at_a_sub_position():
+    # x>=5 is in Γ but the justification has no context: dIClose on [x'=1]x>=5 fails there
+    with pytest.raises(TacticFailed):
+        _run("x>=5 -> [x:=x;][{x'=1}]x>=5 | false", "implyR(1) ; dIClose(1.0.1) ; QE")
+
+
+def test_kx_paths_through_quantifiers_of_several_variables():
+    # KeYmaera X binds one variable per quantifier: \\forall x \\forall y is two nodes there
+    f = Forall(("x", "y"), parse_formula("x>0 & y>0"))
+    assert our_path(f, (0, 0, 1)) == (0, 1)
+    with pytest.raises(TacticFailed):
+        our_path(f, (0,))                      # between x and y: not a node of ours
