@@ -72,6 +72,23 @@ def _hhl_expr(text: str) -> str:
     return text.replace("==", "=").replace("&&", "&").replace("||", "|")
 
 
+def _hhl_names(text: str) -> str:
+    """Names and constants dL does not have, made dL: ``_tick`` (a leading underscore) as
+    ``tick_``, and each distinct string constant (Stateflow's ``"Chart_A"``, only ever assigned
+    and compared for equality) as a distinct integer — the same (in)equalities hold."""
+    strings: dict[str, int] = {}
+
+    def number(m):
+        return str(strings.setdefault(m.group(1), 1000 + len(strings)))
+    text = re.sub(r'"([^"\n]*)"', number, text)
+    return re.sub(r"(?<![\w.])_([A-Za-z]\w*)", r"\1_", text)
+
+
+def _is_formula(text: str) -> bool:
+    """Whether an HHLPy function body is a predicate (it compares or connects)."""
+    return bool(re.search(r"<=|>=|==|!=|<|>|&&|\|\||\btrue\b|\bfalse\b", text))
+
+
 def _hhl_program(text: str) -> str:
     """HHLPy's commands as a dL program: ``if`` as tests and choice, ``x := * (Q)`` as
     ``x := *; ?Q``, ``invariant [P] {method}…`` as ``@invariant(P, …)`` (an annotation with a
@@ -91,7 +108,11 @@ def _hhl_program(text: str) -> str:
             b_end = _balanced(text, j, "{", "}")
             then = _hhl_program(text[j + 1:b_end - 1])
             k = re.compile(r"\s*else\b").match(text, b_end)
-            if k:
+            if k and re.compile(r"\s*if\s*\(").match(text, k.end()):
+                # else if (..) {..} [else ..]: the rest of the chain is one nested if
+                m2 = re.compile(r"\s*").match(text, k.end())
+                other, i = _hhl_if_chain(text, m2.end())
+            elif k:
                 j2 = text.index("{", k.end())
                 e_end = _balanced(text, j2, "{", "}")
                 other = _hhl_program(text[j2 + 1:e_end - 1])
@@ -127,16 +148,44 @@ def _hhl_program(text: str) -> str:
     return _hhl_expr("".join(out))
 
 
+def _hhl_if_chain(text: str, start: int) -> tuple[str, int]:
+    """The if-statement (with its else-if chain) starting at ``start``, translated, and the
+    index after it."""
+    m = re.compile(r"if\s*\(").match(text, start)
+    c_end = _balanced(text, m.end() - 1, "(", ")")
+    j = _balanced(text, text.index("{", c_end), "{", "}")
+    while True:
+        k = re.compile(r"\s*else\b").match(text, j)
+        if not k:
+            break
+        m2 = re.compile(r"\s*if\s*\(").match(text, k.end())
+        if m2:
+            c_end = _balanced(text, m2.end() - 1, "(", ")")
+            j = _balanced(text, text.index("{", c_end), "{", "}")
+            continue
+        j = _balanced(text, text.index("{", k.end()), "{", "}")
+        break
+    return _hhl_program(text[start:j]), j
+
+
 def hhl_to_kyx(text: str, name: str) -> str:
     """One HHLPy problem (``pre [A]…; program; post [P]…;``) as a one-entry .kyx archive."""
     title = re.search(r'ArchiveEntry\s+"([^"]*)"', text)
     title = f"{title.group(1)} ({name})" if title else name
-    body = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
+    body = re.sub(r"#[^\n]*", "", text)                    # comments run to the line's end
     body = re.sub(r"/\*.*?\*/", " ", body, flags=re.S)
+    body = _hhl_names(body)
+    body = re.sub(r"\}\s*solution\b", "}", body)       # "prove by its solution": a hint
+    body = re.sub(r"\{\s*\}", "{?true;}", body)          # the empty program is skip
     defs = []
     for m in re.finditer(r"\bfunction\s+(\w+)\s*\(([^)]*)\)\s*=\s*(.*?);", body, re.S):
+        if m.group(1) in ("abs", "min", "max"):
+            continue                        # interpreted in dL already, with this meaning
         params = ", ".join(f"Real {p.strip()}" for p in m.group(2).split(",") if p.strip())
-        defs.append(f"  Real {m.group(1)}({params}) = ({_hhl_expr(m.group(3))});")
+        if _is_formula(m.group(3)):
+            defs.append(f"  Bool {m.group(1)}({params}) <-> ({_hhl_expr(m.group(3))});")
+        else:
+            defs.append(f"  Real {m.group(1)}({params}) = ({_hhl_expr(m.group(3))});")
     funcs = set(re.findall(r"\bfunction\s+(\w+)", body))
     body = re.sub(r"\bfunction\s+\w+\s*\([^)]*\)\s*=\s*.*?;", " ", body, flags=re.S)
     body = re.sub(r"\bend\s*$", "", body.strip())
@@ -154,7 +203,10 @@ def hhl_to_kyx(text: str, name: str) -> str:
 
     prog = _hhl_program(program).strip()
     fs = conj(pre.group(1)) + " " + prog + " " + conj(post.group(1))
-    names = sorted(set(re.findall(r"\b([A-Za-z_]\w*)\b", fs)) - _HHL_WORDS - funcs)
+    # constants that only the functions mention (``p`` in a safe-separation predicate) too
+    used = fs + " ".join(re.sub(r"^\s*(Real|Bool)\s+\w+\([^)]*\)", " ", d) for d in defs)
+    names = sorted(set(re.findall(r"\b([A-Za-z_]\w*)\b", used)) - _HHL_WORDS - funcs
+                   - {"Real", "Bool", "abs", "min", "max"})
     declared = "\n".join(f"  Real {v};" for v in names)
     return (f'ArchiveEntry "{title}"\n'
             + ("Definitions\n" + "\n".join(defs) + "\nEnd.\n" if defs else "")
