@@ -55,3 +55,40 @@ def test_first_integrals_never_prove_a_false_claim():
 def test_first_integral_after_the_ode_then_program():
     s = _auto(f"x=1 & y=0 -> [{NONLINEAR}; ?x>=0; y:=y+1;] y<=2")
     assert s.proved
+
+
+# ───────────────────────────── Darboux polynomials ─────────────────────────────
+
+def test_darboux_polynomials_of_a_saddle_and_of_decay():
+    from dl.tactics.ode_invariants import darboux_polynomials
+    saddle = parse_program("{x'=y, y'=x}")
+    found = darboux_polynomials(saddle)
+    assert {str(p) for p, _ in found} == {"y - x", "x + y"}        # no powers of them
+    for p, lam in found:                                            # p' = λ·p, exactly
+        lhs = _lie(p, saddle)
+        assert sympy.expand(lhs - sympy_bridge.to_sympy(lam) * sympy_bridge.to_sympy(p)) == 0
+    assert [str(p) for p, _ in darboux_polynomials(parse_program("{x'=-x+y, y'=-y}"))] == ["y"]
+
+
+def test_no_darboux_polynomial_searched_where_none_is_cheap():
+    from dl.tactics.ode_invariants import darboux_polynomials
+    assert darboux_polynomials(parse_program("{x'=y, y'=-x}")) == []     # complex eigenvalues
+    assert darboux_polynomials(parse_program("{h'=v, v'=-g}")) == []     # a parameter
+
+
+SADDLE = "{x'=y, y'=x}"
+
+
+def test_darboux_invariants_prove_what_no_candidate_and_no_integral_does():
+    # x>0 is not inductive and x^2-y^2=3 leaves the sign of x open; the generated invariants
+    # y-x<0 and x+y>0 (cofactors -1 and 1) imply it
+    s = _auto(f"x=2 & y=1 -> [{SADDLE}] x>0")
+    assert s.proved
+    assert any(r.rule == "dbx" for r in s.rule_log)
+    assert _auto(f"x=2 & y=1 -> [{SADDLE}; ?x>=0; y:=x;] y>0").proved
+
+
+def test_darboux_invariants_never_prove_a_false_claim():
+    # from x=1, y=-2 the solution x = -e^t/2 + 3e^(-t)/2 turns negative
+    assert not _auto(f"x=1 & y=-2 -> [{SADDLE}] x>0").proved
+    assert not _auto(f"x=2 & y=1 -> [{SADDLE}] x<5").proved

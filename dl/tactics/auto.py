@@ -357,7 +357,27 @@ def ode_candidates(session: ProofSession, g: int, pos: int) -> list[Formula]:
         body = body.body if isinstance(body, Box) else body.right
     for c in _conjuncts(body):
         add(c)
+    # generated: the sign conditions of the ODE's Darboux polynomials (each proved by dbx if
+    # it is cut; one that does not hold initially fails at its first z3 call)
+    for p, _cofactor in _darboux_of(f.program):
+        for op in (">", "<", "="):
+            add(Cmp(op, p, Number(0)))
     return out
+
+
+_DARBOUX_CACHE: dict = {}
+
+
+def _darboux_of(ode: ODE) -> list:
+    """The ODE's Darboux polynomials (:func:`dl.tactics.ode_invariants.darboux_polynomials`),
+    computed once per ODE: auto asks again on every branch that reaches it."""
+    from dl.tactics.ode_invariants import darboux_polynomials
+    key = (ode.equations,)
+    if key not in _DARBOUX_CACHE:
+        if len(_DARBOUX_CACHE) > 256:
+            _DARBOUX_CACHE.clear()
+        _DARBOUX_CACHE[key] = darboux_polynomials(ode)
+    return _DARBOUX_CACHE[key]
 
 
 def _conjuncts(f: Formula) -> list[Formula]:

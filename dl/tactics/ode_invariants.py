@@ -1,4 +1,5 @@
-"""Invariant generation for ODEs without Mathematica: polynomial first integrals.
+"""Invariant generation for ODEs without Mathematica: polynomial first integrals and
+Darboux polynomials (below).
 
 A first integral of ``x' = f(x)`` is a polynomial ``p`` whose Lie derivative vanishes
 identically, so ``p(x) = p(x_0)`` holds all along the flow (the energy of the bouncing ball,
@@ -68,4 +69,75 @@ def first_integrals(ode: ODE, max_degree: int = MAX_DEGREE,
                 continue
             if len(out) >= limit:
                 return out
+    return out
+
+
+# ───────────────────────────── Darboux polynomials ─────────────────────────────
+#
+# A Darboux polynomial of x' = f(x) is a p with  L_f(p) = λ·p  for a cofactor λ; then p = 0,
+# p > 0 and p ≥ 0 (and their negations' counterparts) are invariant — the kernel's dbx rule.
+# For a constant cofactor λ the condition is *linear* in the template's coefficients, so for
+# each candidate λ sympy's linear algebra gives every such p.  The candidates for λ are the
+# eigenvalues of the ODE's linear part (a linear p = w·x with w A = λ w is a left eigenvector)
+# and their pairwise sums (products of two linear ones); only rational ones are tried.
+
+MAX_DARBOUX = 4
+
+
+def darboux_polynomials(ode: ODE, max_degree: int = MAX_DEGREE,
+                        limit: int = MAX_DARBOUX) -> list[tuple[Term, Term]]:
+    """Polynomials p (degree ≥ 1, up to ``max_degree``) with ``p' = λ·p`` for a rational
+    constant λ ≠ 0, as ``(p, λ)`` dL terms (at most ``limit``); ``[]`` when the right-hand
+    sides are not polynomial with numeric coefficients."""
+    names = list(ode.variables)
+    if not names or len(names) > MAX_VARIABLES - 1:
+        return []
+    xs = [sympy.Symbol(x, real=True) for x in names]
+    try:
+        rhs = {x: sympy.expand(sympy_bridge.to_sympy(t)) for x, t in ode.equations}
+    except sympy_bridge.NotPolynomial:
+        return []
+    if any(not e.is_polynomial(*xs) or e.has(sympy.Function) or (e.free_symbols - set(xs))
+           for e in rhs.values()):
+        return []                       # parameters would make λ symbolic: not searched
+    jac = sympy.Matrix([[sympy.diff(rhs[x.name], y).subs({z: 0 for z in xs}) for y in xs]
+                        for x in xs])
+    try:
+        eig = [e for e in jac.eigenvals() if e.is_rational]
+    except (ValueError, NotImplementedError, TypeError):
+        return []
+    lambdas: list = []
+    for e in eig + [a + b for i, a in enumerate(eig) for b in eig[i:]]:
+        if e != 0 and e not in lambdas:
+            lambdas.append(e)
+    monomials = [sympy.Integer(1)] + [sympy.Mul(*c) for d in range(1, max_degree + 1)
+                                      for c in combinations_with_replacement(xs, d)]
+    cs = sympy.symbols(f"c0:{len(monomials)}")
+    p = sum(c * m for c, m in zip(cs, monomials))
+    lie = sympy.expand(sum(sympy.diff(p, x) * rhs[x.name] for x in xs))
+    out: list[tuple[Term, Term]] = []
+    seen: set = set()
+    for lam in lambdas:
+        equations = sympy.Poly(sympy.expand(lie - lam * p), *xs).coeffs()
+        try:
+            solution = sympy.linsolve(equations, cs)
+        except (ValueError, TypeError, NotImplementedError):
+            continue
+        for sol in solution:
+            free = sorted(set().union(*(sympy.sympify(v).free_symbols for v in sol)) & set(cs),
+                          key=str)
+            for k in free:
+                vec = [sympy.sympify(v).subs({f: (1 if f == k else 0) for f in free}) for v in sol]
+                q = sympy.expand(sum(v * m for v, m in zip(vec, monomials)))
+                q = sympy.expand(q * sympy.denom(sympy.together(q)))
+                if q == 0 or not (q.free_symbols & set(xs)) or any(
+                        sympy.rem(q, r, *xs) == 0 for r in seen):
+                    continue                    # (a power or multiple of one found already)
+                seen.add(q)
+                try:
+                    out.append((sympy_bridge.from_sympy(q), sympy_bridge.from_sympy(lam)))
+                except sympy_bridge.NotPolynomial:
+                    continue
+                if len(out) >= limit:
+                    return out
     return out
