@@ -86,3 +86,15 @@ def test_kx_paths_through_quantifiers_of_several_variables():
     assert our_path(f, (0, 0, 1)) == (0, 1)
     with pytest.raises(TacticFailed):
         our_path(f, (0,))                      # between x and y: not a node of ours
+
+
+def test_a_marked_search_must_mark_a_sub_formula_of_a_formula_that_is_there():
+    with pytest.raises(TacticFailed):     # the marked part is not in the formula
+        _run("x>=0 -> [x:=x+1;][x:=x+1;]x>=0",
+             'implyR(1) ; assignb(\'R=="[x:=x+1;]#[x:=x+2;]x>=0#") ; assignb(1) ; QE')
+    with pytest.raises(TacticFailed):     # no such formula on the right
+        _run("x>=0 -> [x:=x+1;][x:=x+1;]x>=0",
+             'implyR(1) ; assignb(\'R=="[x:=x+2;]#[x:=x+1;]x>=0#") ; assignb(1) ; QE')
+    s = _run("x>=0 -> [x:=x+1;][x:=x+1;]x>=0",
+             'implyR(1) ; assignb(\'R=="[x:=x+1;]#[x:=x+1;]x>=0#") ; assignb(1) ; QE')
+    assert s.provable.proved

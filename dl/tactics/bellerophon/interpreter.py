@@ -7,7 +7,7 @@ from dl.parse import ParseError, Scope, expand, parse_formula, parse_program, pa
 from dl.syntax import Formula, Term
 from dl.tactics.bellerophon.positions import GLUE_RULES, kx_update
 from dl.tactics.bellerophon.reader import parse_tactic
-from dl.tactics.bellerophon.subpositions import run_at_subposition
+from dl.tactics.bellerophon.subpositions import resolve_marked, run_at_subposition
 from dl.tactics.bellerophon.syntax import (
     Branch, Call, DoAll, Either, Nil, Optional, PosArg, Repeat, Seq, StrArg, UnsupportedTactic,
     _Failed,
@@ -142,9 +142,12 @@ class Interpreter(Tactics):
         if spec is None:
             raise UnsupportedTactic(node.name, node.line, node.col)
         method, _side = spec
-        sub = [a for a in node.args if isinstance(a, PosArg) and a.sub]
         try:
             with self.s.attempt():
+                if any(isinstance(a, PosArg) and a.formula is not None and "#" in a.formula.text
+                       for a in node.args):
+                    node = resolve_marked(self, node, g)
+                sub = [a for a in node.args if isinstance(a, PosArg) and a.sub]
                 if sub:
                     return run_at_subposition(self, node, g, sub[0])
                 return getattr(self, method)(node, g)
@@ -205,12 +208,13 @@ class Interpreter(Tactics):
         defs = tuple(self.entry.shared) + tuple(self.entry.definitions)
         return Scope(defs, names | set(self.entry.program_variables), strict=False)
 
-    def _parse(self, arg, g: int, kind: str):
+    def _parse(self, arg, g: int, kind: str, allow_old: bool = False):
         if not isinstance(arg, StrArg):
             raise TacticFailed(f"expected a quoted {kind}, got {arg}")
         fn = {"formula": parse_formula, "term": parse_term, "program": parse_program}[kind]
+        extra = {"allow_old": True} if allow_old else {}
         try:
-            e = fn(arg.text, filename=self.filename, scope=self._scope(g))
+            e = fn(arg.text, filename=self.filename, scope=self._scope(g), **extra)
         except ParseError as exc:
             line = arg.line + exc.line - 1
             col = arg.col + exc.col if exc.line == 1 else exc.col

@@ -198,3 +198,62 @@ def _by_closing(it, node: Call, g, p, path, a) -> list[int]:
     if left_open:
         raise TacticFailed(f"{node.name} does not prove {a} on its own (needed at a sub-position)")
     return [main]
+
+
+# ───────────────────────── 'R=="…#A#…": a search with a marked sub-formula ─────────────────────────
+
+def resolve_marked(it: "Interpreter", node: Call, g: int) -> Call:
+    """``'R=="P(#A#)"`` names the formula ``P(A)`` on the right and, inside it, the marked
+    ``A``: the call with that search replaced by the numeric sub-position it denotes."""
+    args = list(node.args)
+    for k, a in enumerate(args):
+        if not (isinstance(a, PosArg) and a.formula is not None and "#" in a.formula.text):
+            continue
+        text = a.formula.text
+        if text.count("#") != 2:
+            raise it.unsupported(node, "a search formula marks one sub-formula with two #")
+        i, j = text.index("#"), text.rindex("#")
+        whole = it.formula(type(a.formula)(text.replace("#", ""), a.formula.line, a.formula.col), g)
+        marked = it.formula(type(a.formula)(text[i + 1:j], a.formula.line, a.formula.col + i + 1), g)
+        kante, ksucc = it.kx_sequent(g)
+        side, sign = (ksucc, 1) if a.search.startswith("R") else (kante, -1)
+        if a.search in ("Rlast", "Llast"):
+            indices = [len(side) - 1] if side else []
+        else:
+            indices = range(len(side))
+        for n in indices:
+            if side[n] == whole:
+                paths = list(_paths_to(whole, marked))
+                if not paths:
+                    raise TacticFailed(f"the marked {text[i + 1:j]} is not a sub-formula")
+                sub = _kx_path(whole, paths[0])
+                args[k] = PosArg(sign * (n + 1), sub, line=a.line, col=a.col) if sub else \
+                    PosArg(sign * (n + 1), line=a.line, col=a.col)
+                break
+        else:
+            raise TacticFailed(f"no formula {text.replace('#', '')} on the "
+                               f"{'right' if sign > 0 else 'left'}")
+    return Call(node.name, tuple(args), node.line, node.col)
+
+
+def _paths_to(f: Formula, target: Formula, here: tuple[int, ...] = ()):
+    """Our paths (pre-order, outermost first) at which ``target`` occurs in ``f``."""
+    if f == target:
+        yield here
+    for i in (0, 1):
+        try:
+            child, _ = subformula(f, (i,))
+        except RuleError:
+            continue
+        yield from _paths_to(child, target, here + (i,))
+
+
+def _kx_path(f: Formula, path: tuple[int, ...]) -> tuple[int, ...]:
+    """Our path as KeYmaera X numbers it (one quantifier per variable)."""
+    out: list[int] = []
+    for i in path:
+        if isinstance(f, (Forall, Exists)):
+            out.extend([0] * (len(f.names) - 1))
+        out.append(i)
+        f, _ = subformula(f, (i,))
+    return tuple(out)

@@ -190,16 +190,55 @@ class Tactics:
         other, _ = self.split_args(node)
         if len(other) != 1:
             raise TacticFailed(f"{node.name} takes one formula and a position")
-        c = self.formula(other[0], g)
+        c = self._parse(other[0], g, "formula", allow_old=True)
+        g, c = self._ghost_old(g, c)
 
         def run(p):
-            show, use = self.apply(g, "dC", p, c, labels=[f"dC {_short(c)}", ""], kx=["Show", "Use"])
+            h = self._ghost_value_first(g, p)
+            show, use = self.apply(h, "dC", p, c, labels=[f"dC {_short(c)}", ""], kx=["Show", "Use"])
             if node.name == "diffInvariant":
+                show = self._split_constant_conjuncts(show, p)
                 init, step = self.apply(show, "dI", p, labels=["dI init", "dI step"])
                 self.close_qe([init, step])
                 return [use]
             return [use, show]
         return self.at_some(node, g, run, "R")
+
+    def _ghost_value_first(self, g: int, p: int) -> int:
+        """``[t:=0][x'=f]P`` (what ``dG`` then ``existsR`` leave): the ghost's initial value as
+        an equation first, so that the ODE is at the position for ``dC``, as in KeYmaera X."""
+        f = self.s.sequent(g).at(p)
+        if isinstance(f, Box) and isinstance(f.program, Assign) and isinstance(f.body, Box) \
+                and isinstance(f.body.program, ODE):
+            (g,) = self.apply(g, "assignb_eq", p)
+        return g
+
+    def _ghost_old(self, g: int, c):
+        """``old(x)`` in a cut (KeYmaera X: x's value before the ODE) as a discrete ghost
+        ``x_0 = x`` made now, before the ODE runs; the formula then speaks of ``x_0``."""
+        from dl.semantics import free_vars, is_first_order, substitute
+        from dl.tactics.auto import _old_vars, _replace_old
+        mapping: dict[str, str] = {}
+        for x in _old_vars(c):
+            name = fresh_name(x, self.s.sequent(g).names() | set(mapping.values()) | {x})
+            (g,) = self.apply(g, "ghost", name, Var(x))
+            mapping[x] = name
+        if not mapping:
+            return g, c
+        # as KeYmaera X rewrites the context with the ghost's equation: the facts about x
+        # restated about x_0, which the ODE cannot change (each cut proved by arithmetic)
+        sigma = {x: Var(x0) for x, x0 in mapping.items()}
+        facts = [c for h in self.s.sequent(g).ante for c in _conj_list(h)]
+        for h in facts:           # conjunct by conjunct: each may then be constant on its own
+            if is_first_order(h) and free_vars(h) & set(mapping) and not (
+                    isinstance(h, Cmp) and h.op == "=" and isinstance(h.left, Var)
+                    and h.left.name in mapping.values()):
+                frozen = substitute(h, sigma)
+                if frozen in self.s.sequent(g).ante:
+                    continue
+                show, g = self.apply(g, "cut", frozen, labels=["old(): initial facts", ""])
+                self.close_qe([show])
+        return g, _replace_old(c, mapping)
 
     def t_dI(self, node: Call, g: int) -> list[int]:
         other, _ = self.split_args(node)
@@ -208,7 +247,10 @@ class Tactics:
             raise self.unsupported(node, "dI with arguments other than a position")
 
         def run(p):
-            init, step = self.apply(g, "dI", p, labels=["dI init", "dI step"])
+            # dI closes the goal, so splitting the context first changes no later position:
+            # the constant conjuncts (g>0 in x>=0 & g>0) then reach the derivative premise
+            h = self._split_constant_conjuncts(g, p)
+            init, step = self.apply(h, "dI", p, labels=["dI init", "dI step"])
             self.close_qe([init, step])
             return []
         return self.at_some(node, g, run, "R")
@@ -299,6 +341,23 @@ class Tactics:
         return self.at_some(node, g, lambda p: self.apply(
             g, "monotone", p, q, labels=[f"MR {_short(q)}", f"{_short(q)} implies"],
             kx=["Use Q->P", "Show [a]Q"]), "R")      # KeYmaera X's labels, in its order
+
+    def t_existsRmon(self, node: Call, g: int) -> list[int]:
+        """``existsRmon("R", pos)``: ``∃y P`` from ``∃y R`` (Use) and ``R ⊢ P`` (Show) —
+        contextual monotonicity under ∃, its premise with no context."""
+        other, _ = self.split_args(node)
+        if len(other) != 1:
+            raise TacticFailed("existsRmon takes a formula and a position")
+        r = self.formula(other[0], g)
+
+        def run(p):
+            if p < 0 or not isinstance(self.s.sequent(g).at(p), Exists):
+                raise TacticFailed(f"position {p} holds no existential quantifier")
+            main, side = self.apply(g, "CMon", p, (0,), r, labels=["Use", "Show"], kx=["Use", "Show"])
+            (h,) = self.apply(side, "implyR", 1)
+            self.kx_label[h] = "Show"
+            return [main, h]
+        return self.at_some(node, g, run, "R")
 
     def t_propClose(self, node: Call, g: int) -> list[int]:
         """``propClose``: propositional reasoning that must close the goal."""
@@ -489,4 +548,5 @@ _TACTICS.update({
     "expand": ("t_noop", ""), "expandAllDefs": ("t_noop", ""), "useSolver": ("t_noop", ""),
     "print": ("t_noop", ""), "derive": ("t_derive", ""), "Dassignb": ("t_derive", ""),
     "chase": ("t_chase", "RL"), "propClose": ("t_propClose", ""),
+    "existsRmon": ("t_existsRmon", "R"),
 })
