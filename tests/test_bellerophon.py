@@ -366,3 +366,17 @@ End.''', "sub.kyx").entries[0]
     res = verify_entry_with_tactic(entry, filename="sub.kyx")
     assert res.status == "proved" and res.method.startswith("auto")
     assert "hideR(1.1) line 4" in res.message and "sub-position" in res.message
+
+
+def test_a_quoted_argument_without_parentheses_as_in_keymaera_x_4():
+    t = parse_tactic('unfold ; expand "Q" ; <("Use": QE, "Show": id)')
+    assert t.items[1] == Call("expand", (StrArg("Q"),))
+    assert isinstance(t.items[2], Branch) and t.items[2].cases[0][0] == "Use"
+
+
+def test_ODE_at_a_position_our_order_moved_finds_the_one_ODE():
+    # after unfold, !(x=0) sits on the right: KeYmaera X's position 1 is the ODE
+    s = _run("x>0 & !x=0 -> [x:=x+1;][{x'=1}]x>0", "unfold ; ODE(1)")
+    assert s.proved
+    with pytest.raises(TacticFailed):   # still no ODE there to prove: fails, says so
+        _run("x>0 -> [x:=x+1;]x>5", "unfold ; ODE(1)")

@@ -245,6 +245,12 @@ class _Parser:
                         self.advance()
                         args.append(self.arg())
                 self.expect(")", opened)
+            elif self.peek().kind == "str" and not (
+                    self.toks[self.k + 1].kind == "op" and self.toks[self.k + 1].value == ":"):
+                # KeYmaera X 4's `expand "Q"`: one quoted argument without parentheses (a
+                # quoted word followed by ':' is the next branch's label, not an argument)
+                t = self.advance()
+                args.append(StrArg(t.value, t.line, t.col))
             return Call(name, tuple(args), tok.line, tok.col)
         raise self.error(tok, f"expected a tactic, found {self.describe(tok)}")
 

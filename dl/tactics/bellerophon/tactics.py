@@ -321,7 +321,13 @@ class Tactics:
         def run(p):
             f = self.s.sequent(g).at(p)
             if not (isinstance(f, Box) and isinstance(f.program, ODE)):
-                raise TacticFailed(f"position {p} holds {f}, not [x'=f&Q]P")
+                # lenient (as with `;`): where our propositional steps ordered the succedent
+                # differently from KeYmaera X's, the one ODE on the right is meant
+                odes = [i + 1 for i, h in enumerate(self.s.sequent(g).succ)
+                        if isinstance(h, Box) and isinstance(h.program, ODE)]
+                if p < 0 or len(odes) != 1:
+                    raise TacticFailed(f"position {p} holds {f}, not [x'=f&Q]P")
+                p = odes[0]
             before = set(self.s.goals()) - {g}
             prove_ode(self.s, g, p)
             left = self.descendants(before)
