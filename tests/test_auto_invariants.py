@@ -92,3 +92,35 @@ def test_darboux_invariants_never_prove_a_false_claim():
     # from x=1, y=-2 the solution x = -e^t/2 + 3e^(-t)/2 turns negative
     assert not _auto(f"x=1 & y=-2 -> [{SADDLE}] x>0").proved
     assert not _auto(f"x=2 & y=1 -> [{SADDLE}] x<5").proved
+
+
+# ───────────────────────────── quadratic Lyapunov functions ─────────────────────────────
+
+SPIRAL = "{x'=-x+2*y, y'=-3*x-y}"          # eigenvalues -1 ± i·√6: a stable spiral
+
+
+def test_lyapunov_function_of_a_stable_spiral():
+    from dl.tactics.ode_invariants import lyapunov_function
+    ode = parse_program(SPIRAL)
+    v = lyapunov_function(ode)
+    assert v is not None
+    x, y = sympy.symbols("x y", real=True)
+    lie = _lie(v, ode)
+    # V' is a negative multiple of x^2 + y^2
+    ratio = sympy.simplify(lie / (x ** 2 + y ** 2))
+    assert ratio.is_number and ratio < 0
+    assert lyapunov_function(parse_program("{x'=y, y'=x}")) is None     # λ1 + λ2 = 0
+    assert lyapunov_function(parse_program("{x'=-x+1}")) is None        # not x' = A x
+
+
+def test_lyapunov_sublevel_set_proves_a_bound_no_candidate_gives():
+    # neither x^2 <= 2 nor anything in the context is inductive, and there is no polynomial
+    # solution or first integral: V(x,y) <= V(1,0) carries the proof (a dC proved by dI)
+    s = _auto(f"x=1 & y=0 -> [{SPIRAL}] x^2 <= 2")
+    assert s.proved
+
+
+def test_lyapunov_cuts_never_prove_a_false_claim():
+    # the spiral crosses x = 0; and x^2 <= 1/2 fails at the start already
+    assert not _auto(f"x=1 & y=0 -> [{SPIRAL}] x >= 0").proved
+    assert not _auto(f"x=1 & y=0 -> [{SPIRAL}] x^2 <= 1/2").proved

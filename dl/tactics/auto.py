@@ -725,16 +725,21 @@ def _freeze_initial(session: ProofSession, g: int, pos: int,
 
 def _integral_cuts(session: ProofSession, g: int, pos: int) -> int:
     """Cut ``p(x) = p(x_0)`` for each polynomial first integral p the template search finds
-    (:mod:`dl.tactics.ode_invariants`), each proved by dI, after freezing the initial state."""
-    from dl.tactics.ode_invariants import first_integrals
+    (:mod:`dl.tactics.ode_invariants`), and ``V(x) <= V(x_0)`` for a linear ODE's Lyapunov
+    function V, each proved by dI, after freezing the initial state."""
+    from dl.tactics.ode_invariants import first_integrals, lyapunov_function
     ode: ODE = session.sequent(g).at(pos).program
-    integrals = first_integrals(ode)
+    integrals = [("=", p) for p in first_integrals(ode)]
+    # a linear ODE's quadratic Lyapunov function V (V' = -|x|^2): V(x) <= V(x_0), by dI
+    lyapunov = lyapunov_function(ode)
+    if lyapunov is not None:
+        integrals.append(("<=", lyapunov))
     if not integrals:
-        raise TacticFailed("no polynomial first integral")
+        raise TacticFailed("no polynomial first integral or Lyapunov function")
     g, freeze = _freeze_initial(session, g, pos)
     made = 0
-    for p in integrals:
-        c = Cmp("=", p, substitute(p, freeze))
+    for op, p in integrals:
+        c = Cmp(op, p, substitute(p, freeze))
         try:
             with session.attempt():
                 cut_goal, rest = session.apply(g, "dC", pos, c,

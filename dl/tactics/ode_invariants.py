@@ -141,3 +141,52 @@ def darboux_polynomials(ode: ODE, max_degree: int = MAX_DEGREE,
                 if len(out) >= limit:
                     return out
     return out
+
+
+# ───────────────────────────── quadratic Lyapunov functions ─────────────────────────────
+#
+# For a linear ODE x' = A x, a quadratic form V = xᵀ P x with  Aᵀ P + P A = -I  has the Lie
+# derivative  V' = -|x|²  ≤ 0, so  V(x) ≤ V(x₀)  is a differential invariant (dI proves it
+# from V(x₀) = V(x) at the start; P need not even be positive definite).  The Lyapunov
+# equation is linear in P's entries: sympy's linear algebra solves it exactly.
+
+def lyapunov_function(ode: ODE) -> Term | None:
+    """V for a homogeneous linear ODE with rational coefficients (V' = -Σ x² ≤ 0), or None."""
+    names = list(ode.variables)
+    if not names or len(names) > MAX_VARIABLES - 1:
+        return None
+    xs = [sympy.Symbol(x, real=True) for x in names]
+    try:
+        rhs = {x: sympy.expand(sympy_bridge.to_sympy(t)) for x, t in ode.equations}
+    except sympy_bridge.NotPolynomial:
+        return None
+    n = len(xs)
+    a = sympy.zeros(n, n)
+    for i, x in enumerate(xs):
+        e = rhs[x.name]
+        if not e.is_polynomial(*xs) or e.free_symbols - set(xs) or sympy.Poly(e, *xs).total_degree() > 1 \
+                or e.subs({z: 0 for z in xs}) != 0:
+            return None                   # not x' = A x with numbers
+        for j, y in enumerate(xs):
+            a[i, j] = sympy.diff(e, y)
+    if a.is_zero_matrix:
+        return None
+    ps = sympy.symbols(f"p0:{n * n}")
+    p = sympy.Matrix(n, n, lambda i, j: ps[min(i, j) * n + max(i, j)])   # symmetric
+    eqs = list(a.T * p + p * a + sympy.eye(n))
+    try:
+        sol = sympy.solve(eqs, sorted(set(p), key=str), dict=True)
+    except (ValueError, NotImplementedError, TypeError):
+        return None
+    if len(sol) != 1:
+        return None
+    pm = p.subs(sol[0])
+    if pm.free_symbols:
+        return None
+    x = sympy.Matrix(xs)
+    v = sympy.expand((x.T * pm * x)[0, 0])
+    v = sympy.expand(v * sympy.denom(sympy.together(v)))   # positive multiple: same invariant
+    try:
+        return sympy_bridge.from_sympy(v)
+    except sympy_bridge.NotPolynomial:
+        return None
