@@ -380,3 +380,14 @@ def test_ODE_at_a_position_our_order_moved_finds_the_one_ODE():
     assert s.proved
     with pytest.raises(TacticFailed):   # still no ODE there to prove: fails, says so
         _run("x>0 -> [x:=x+1;]x>5", "unfold ; ODE(1)")
+
+
+def test_repetition_counts_position_checks_and_partial():
+    t = parse_tactic("implyR(1) ; (andL('L)*2) ; hideL(-2==\"x>0\") partial")
+    assert t.items[1] == Seq((Call("andL", (PosArg(search="L"),)),) * 2)
+    (pos,) = t.items[2].args
+    assert pos.search == "L" and pos.formula.text == "x>0" and pos.base == -2
+    s = _run("x>0 & y>0 & z>0 -> y>0", "implyR(1) ; (andL('L)*2) ; hideL(-1==\"x>0\") ; id")
+    assert s.proved
+    with pytest.raises(TacticFailed):    # the formula is not there
+        _run("x>0 & y>0 -> y>0", "implyR(1) ; andL('L) ; hideL(-1==\"z>0\") ; id")

@@ -106,8 +106,22 @@ class _Lexer:
                 while j < len(t) and (t[j].isdigit() or (t[j] == "." and j + 1 < len(t)
                                                          and t[j + 1].isdigit())):
                     j += 1
-                out.append(_Tok("num", t[self.i:j], line, col))
+                word = t[self.i:j]
                 self._adv(j - self.i)
+                if t.startswith("==", self.i) and "." not in word:
+                    # -15=="f": position -15, which must hold f; read as the search 'L=="f"
+                    # (our order of the antecedent may differ from KeYmaera X's numbering)
+                    self._adv(2)
+                    self._skip()
+                    fl, fc = self.where(self.ln, self.cl)
+                    if self.i >= len(t) or not (t[self.i] == '"' or t.startswith("{`", self.i)):
+                        raise self.error(self.ln, self.cl, f"expected a quoted formula after {word}==")
+                    fml = StrArg(self._string(), fl, fc)
+                    side = "L" if word.startswith("-") else "R"
+                    out.append(_Tok("pos", PosArg(int(word), search=side, formula=fml,
+                                                  line=line, col=col), line, col))
+                else:
+                    out.append(_Tok("num", word, line, col))
             elif c == "'":
                 j = self.i + 1
                 while j < len(t) and (t[j].isalnum() or t[j] == "_"):
@@ -185,6 +199,8 @@ class _Parser:
             return Nil()
         t = self.either()
         tok = self.peek()
+        if tok.kind == "ident" and tok.value == "partial" and self.toks[self.k + 1].kind == "eof":
+            return t                         # KeYmaera X marks an unfinished proof so
         if tok.kind != "eof":
             raise self.error(tok, f"unexpected {self.describe(tok)} after a complete tactic "
                                   "(missing ';'?)")
@@ -208,7 +224,11 @@ class _Parser:
         t = self.atom()
         while self.at("*"):
             self.advance()
-            t = Repeat(t)
+            if self.peek().kind == "num" and self.peek().value.isdigit():
+                n = int(self.advance().value)       # t*N: exactly N times
+                t = Seq((t,) * n) if n > 1 else (t if n == 1 else Nil())
+            else:
+                t = Repeat(t)
         return t
 
     def atom(self):
