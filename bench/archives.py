@@ -16,6 +16,17 @@ auto), the count per first open reason, the median and maximum time per entry, a
 ``negative`` folder — each must be looked at by hand.
 
 Timings are printed, never asserted.
+
+The measured subsets (the archives stay outside the repository: GPL / no licence)::
+
+    # KeYmaera X's tutorials and textbook: 26 files, 123 entries
+    R=LS-Lab/KeYmaeraX-release  P=LS-Lab/KeYmaeraX-projects   (git mirrors, exported to /tmp)
+    mkdir /tmp/kyx_sub && cp -r $R/keymaerax-webui/src/main/resources/examples/tutorials \
+        $P/lfcps $P/lfcps-tutorial $P/tutorials /tmp/kyx_sub/
+    .venv/bin/python bench/archives.py /tmp/kyx_sub --jobs 1
+    # HHLPy's problems (212 .hhl files in its wheel)
+    pip download hhlpy --no-deps -d /tmp/hhlpy && unzip /tmp/hhlpy/*.whl -d /tmp/hhlpy/x
+    .venv/bin/python bench/archives.py /tmp/hhlpy/x/hhlpy/examples --jobs 1
 """
 from __future__ import annotations
 
