@@ -356,12 +356,38 @@ def test_noop_tactics_and_derive_after_dIRule():
     assert s.proved
 
 
-def test_sub_positions_fall_back_and_say_where():
+def test_a_failing_sub_position_step_falls_back_and_says_where():
+    # (sub-positions themselves run: tests/test_bellerophon_subpositions.py)
     entry = parse_archive('''ArchiveEntry "sub"
 ProgramVariables Real x; End.
 Problem x>=0 -> [x:=x+1;][x:=x+1;]x>=0 End.
-Tactic "t" implyR(1) ; assignb(1.1) ; assignb(1) ; QE End.
+Tactic "t" implyR(1) ; hideR(1.1) ; assignb(1) ; QE End.
 End.''', "sub.kyx").entries[0]
     res = verify_entry_with_tactic(entry, filename="sub.kyx")
     assert res.status == "proved" and res.method.startswith("auto")
-    assert "assignb(1.1) line 4" in res.message and "sub-position 1.1" in res.message
+    assert "hideR(1.1) line 4" in res.message and "sub-position" in res.message
+
+
+def test_a_quoted_argument_without_parentheses_as_in_keymaera_x_4():
+    t = parse_tactic('unfold ; expand "Q" ; <("Use": QE, "Show": id)')
+    assert t.items[1] == Call("expand", (StrArg("Q"),))
+    assert isinstance(t.items[2], Branch) and t.items[2].cases[0][0] == "Use"
+
+
+def test_ODE_at_a_position_our_order_moved_finds_the_one_ODE():
+    # after unfold, !(x=0) sits on the right: KeYmaera X's position 1 is the ODE
+    s = _run("x>0 & !x=0 -> [x:=x+1;][{x'=1}]x>0", "unfold ; ODE(1)")
+    assert s.proved
+    with pytest.raises(TacticFailed):   # still no ODE there to prove: fails, says so
+        _run("x>0 -> [x:=x+1;]x>5", "unfold ; ODE(1)")
+
+
+def test_repetition_counts_position_checks_and_partial():
+    t = parse_tactic("implyR(1) ; (andL('L)*2) ; hideL(-2==\"x>0\") partial")
+    assert t.items[1] == Seq((Call("andL", (PosArg(search="L"),)),) * 2)
+    (pos,) = t.items[2].args
+    assert pos.search == "L" and pos.formula.text == "x>0" and pos.base == -2
+    s = _run("x>0 & y>0 & z>0 -> y>0", "implyR(1) ; (andL('L)*2) ; hideL(-1==\"x>0\") ; id")
+    assert s.proved
+    with pytest.raises(TacticFailed):    # the formula is not there
+        _run("x>0 & y>0 -> y>0", "implyR(1) ; andL('L) ; hideL(-1==\"z>0\") ; id")

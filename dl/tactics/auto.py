@@ -357,7 +357,27 @@ def ode_candidates(session: ProofSession, g: int, pos: int) -> list[Formula]:
         body = body.body if isinstance(body, Box) else body.right
     for c in _conjuncts(body):
         add(c)
+    # generated: the sign conditions of the ODE's Darboux polynomials (each proved by dbx if
+    # it is cut; one that does not hold initially fails at its first z3 call)
+    for p, _cofactor in _darboux_of(f.program):
+        for op in (">", "<", "="):
+            add(Cmp(op, p, Number(0)))
     return out
+
+
+_DARBOUX_CACHE: dict = {}
+
+
+def _darboux_of(ode: ODE) -> list:
+    """The ODE's Darboux polynomials (:func:`dl.tactics.ode_invariants.darboux_polynomials`),
+    computed once per ODE: auto asks again on every branch that reaches it."""
+    from dl.tactics.ode_invariants import darboux_polynomials
+    key = (ode.equations,)
+    if key not in _DARBOUX_CACHE:
+        if len(_DARBOUX_CACHE) > 256:
+            _DARBOUX_CACHE.clear()
+        _DARBOUX_CACHE[key] = darboux_polynomials(ode)
+    return _DARBOUX_CACHE[key]
 
 
 def _conjuncts(f: Formula) -> list[Formula]:
@@ -705,16 +725,21 @@ def _freeze_initial(session: ProofSession, g: int, pos: int,
 
 def _integral_cuts(session: ProofSession, g: int, pos: int) -> int:
     """Cut ``p(x) = p(x_0)`` for each polynomial first integral p the template search finds
-    (:mod:`dl.tactics.ode_invariants`), each proved by dI, after freezing the initial state."""
-    from dl.tactics.ode_invariants import first_integrals
+    (:mod:`dl.tactics.ode_invariants`), and ``V(x) <= V(x_0)`` for a linear ODE's Lyapunov
+    function V, each proved by dI, after freezing the initial state."""
+    from dl.tactics.ode_invariants import first_integrals, lyapunov_function
     ode: ODE = session.sequent(g).at(pos).program
-    integrals = first_integrals(ode)
+    integrals = [("=", p) for p in first_integrals(ode)]
+    # a linear ODE's quadratic Lyapunov function V (V' = -|x|^2): V(x) <= V(x_0), by dI
+    lyapunov = lyapunov_function(ode)
+    if lyapunov is not None:
+        integrals.append(("<=", lyapunov))
     if not integrals:
-        raise TacticFailed("no polynomial first integral")
+        raise TacticFailed("no polynomial first integral or Lyapunov function")
     g, freeze = _freeze_initial(session, g, pos)
     made = 0
-    for p in integrals:
-        c = Cmp("=", p, substitute(p, freeze))
+    for op, p in integrals:
+        c = Cmp(op, p, substitute(p, freeze))
         try:
             with session.attempt():
                 cut_goal, rest = session.apply(g, "dC", pos, c,
