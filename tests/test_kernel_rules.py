@@ -147,6 +147,8 @@ ACCEPT = [
      (S(["x>0"], ["\\exists y [{x'=-x, y'=1/2*y+0}]x>0"]),)),
     ("dG", S(["x>0"], ["[{x'=-x & c>0}]x>0"]), (1, "y", T("x^2"), T("1/c")),
      (S(["x>0"], ["\\exists y [{x'=-x, y'=x^2*y+1/c & c>0}]x>0"]),)),
+    ("dropODE", S(["x>=0"], ["[{x'=1, y'=1/y & x>=0}]x>=0", "d>0"]), (1, ("y",)),
+     (S(["x>=0"], ["[{x'=1 & x>=0}]x>=0", "d>0"]),)),
     ("dbx", S(["x>0"], ["[{x'=-x}]x>0"]), (1, T("-1")),
      (S(["x>0", "true"], ["x-0>0"]), S(["true"], ["-x-0>=-1*(x-0)"]))),
     ("dbx", S(["x=0"], ["[{x'=x*y}]x=0"]), (1, T("y")),
@@ -284,6 +286,16 @@ REFUSE = [
     ("dG", S(["x>0"], ["[{x'=-x}]x>0"]), (1, "y", T("x^(1/2)"), T("0"))),
     ("dG", S(["x>0"], ["[{x'=-x}]x>0"]), (1, "y", T("f(x)"), T("0"))),
     ("dG", S(["[{x'=-x}]x>0"], []), (-1, "y", T("1"), T("0"))),
+    ("dropODE", S([], ["[{x'=1, y'=1}]x+y>0"]), (1, ("y",))),             # y in P
+    ("dropODE", S([], ["[{x'=1, y'=1 & y>=0}]x>0"]), (1, ("y",))),        # y in Q
+    ("dropODE", S([], ["[{x'=y, y'=1}]x>0"]), (1, ("y",))),               # y in a kept f
+    ("dropODE", S([], ["[{x'=1, y'=1}]y'>0"]), (1, ("y",))),              # y' in P
+    ("dropODE", S([], ["[{x'=1}]x>0"]), (1, ("x",))),                     # nothing kept
+    ("dropODE", S([], ["[{x'=1, y'=1}]x>0"]), (1, ())),                   # nothing dropped
+    ("dropODE", S([], ["[{x'=1, y'=1}]x>0"]), (1, ("z",))),               # not in the ODE
+    ("dropODE", S([], ["[{x'=1, y'=1}]x>0"]), (1, "y")),                  # a name, not names
+    ("dropODE", S(["[{x'=1, y'=1}]x>0"], []), (-1, ("y",))),              # wrong side
+    ("dropODE", S([], ["[x:=1;]x>0"]), (1, ("x",))),                      # not an ODE
     ("dbx", S(["x>0"], ["[{x'=-x}]x>0"]), (1, T("1/x"))),                 # divisor changes
     ("dbx", S(["x>0"], ["[{x'=-x}]x>0"]), (1, T("2/(x-1)"))),
     ("dbx", S(["x>0"], ["[{x'=-x}]x!=0"]), (1, T("1"))),                  # != not allowed
@@ -447,6 +459,65 @@ def test_dG_side_conditions():
     rhs = Plus(Times(T("1/c"), Var("z")), T("y"))
     assert p == Sequent(goal.ante, (Exists(("z",), Box(
         ODE((("x", T("-x*y")), ("y", Number(1)), ("z", rhs))), F("x>0"))),))
+
+
+def test_dropODE_keeps_what_is_read_and_needs_no_existence_for_the_dropped():
+    # several dropped at once; a dropped right-hand side may read kept and dropped variables,
+    # blow up (y'=y^2) or divide by a changing variable: only runs of the full system are
+    # projected, so no solution for y has to exist
+    goal = S(["x>=0"], ["[{x'=v, y'=y^2+x, z'=1/y, v'=-v & v>=0}]x>=0"])
+    (p,) = premises(goal, "dropODE", 1, ("y", "z"))
+    assert p == S(["x>=0"], ["[{x'=v, v'=-v & v>=0}]x>=0"])
+    # the ODE's @invariant hints about a dropped variable go with it
+    hinted = S([], ["[{x'=1, y'=1}@invariant(x>=0, y>=0, y'>=0)]x>=0"])
+    (p,) = premises(hinted, "dropODE", 1, ("y",))
+    assert p.succ[0].program.invariants == (F("x>=0"),)
+    # a proof through it: dropODE, then dI, then arithmetic
+    q = Provable.start(S(["x>=0"], ["[{x'=1, y'=y^2}]x>=0"])).apply(0, "dropODE", 1, ("y",))
+    q = q.apply(0, "dI", 1).apply(0, "qe").apply(0, "qe")
+    assert q.proved and replay(q.conclusion, q.steps).proved
+
+
+# Each statement is false — the run at time 2 (x, y, y' as functions of t) breaks it while
+# the domain holds all along — and the reduced ODE an unchecked drop of y would leave is
+# provable in two steps.  So each side condition of dropODE is what keeps it out.
+_DROP_COUNTEREXAMPLES = [
+    # y in Q: y grows with x, so x <= y allows every run; with y frozen at 0, none
+    ("x=0 & y=0", "[{x'=1, y'=1 & x<=y}]x<=1", lambda t: {"x": t, "y": t}, "dW", "x"),
+    # y in the kept right-hand side: x speeds up with y; with y frozen at 0, x stands still
+    ("x=0 & y=0", "[{x'=y, y'=1}]x<=0", lambda t: {"x": t * t / 2, "y": t}, "dI", "x"),
+    # y in P (dropping x is allowed here, and leaves the false [{y'=1}]y<=0)
+    ("x=0 & y=0", "[{x'=1, y'=1}]y<=0", lambda t: {"x": t, "y": t}, "dW", None),
+]
+
+
+@pytest.mark.parametrize("pre,box,run,reduced_by,also_refused", _DROP_COUNTEREXAMPLES)
+def test_dropODE_refuses_each_false_reduction(pre, box, run, reduced_by, also_refused):
+    from dl.syntax import Box as _Box
+    goal = S([pre], [box])
+    f = goal.succ[0]
+    ode = f.program
+    # the statement is false: the run starts in pre, keeps the domain, and ends outside P
+    start = {k: Fraction(v) for k, v in run(Fraction(0)).items()}
+    assert eval_formula(F(pre), start)
+    for i in range(0, 21):
+        assert eval_formula(ode.domain, {k: Fraction(v) for k, v in run(Fraction(i, 10)).items()})
+    assert not eval_formula(f.body, {k: Fraction(v) for k, v in run(Fraction(2)).items()})
+    # dropODE refuses to drop y (alone or with x), and x where P or Q reads it
+    for drop in [("y",), ("x", "y")] + ([(also_refused,)] if also_refused else []):
+        refuse(goal, "dropODE", 1, drop)
+    # what an unchecked drop of y would leave is provable: the side conditions are what stop it
+    reduced = Sequent(goal.ante, (_Box(ODE(ode.equations[:1], ode.domain), f.body),))
+    p = Provable.start(reduced).apply(0, "andL", -1).apply(0, reduced_by, 1)
+    while p.subgoals:
+        p = p.apply(0, "qe")
+    assert p.proved
+
+
+def test_dropODE_refuses_differential_symbols_of_dropped_variables():
+    # after the ODE y' is 2; the reduced ODE would leave y' at its initial value 0
+    refuse(S(["y'=0"], ["[{x'=1, y'=2}]y'<=0"]), "dropODE", 1, ("y",))
+    refuse(S([], ["[{x'=1, y'=2}](x>=0 & (y)'>=0)"]), "dropODE", 1, ("y",))
 
 
 def test_dbx_and_barrier_context():
@@ -700,6 +771,8 @@ def _candidate_args(rule: str, seq: Sequent):
         return [(p, f) for p in pos for f in _FORMULAS]
     if rule == "dG":
         return [(p, "y", a, b) for p in pos for a in _TERMS[:3] for b in _TERMS[:2]]
+    if rule == "dropODE":
+        return [(p, (v,)) for p in pos for v in ("x", "y")]
     if rule == "qe":
         return [(2.0,)]
     return [(p,) for p in pos]

@@ -1,8 +1,10 @@
-"""Differential equations: dW, dC, dI, dG, dbx, barrier, and the syntactic derivative they rest on."""
+"""Differential equations: dW, dC, dI, dG, dropODE, dbx, barrier, and the syntactic derivative they rest on."""
 from __future__ import annotations
 
 from dl.kernel.proof import RuleError, Sequent, _box, _constant_context, rule
-from dl.semantics import all_vars, bound_vars, free_vars, is_first_order, mentions_differential
+from dl.semantics import (
+    all_vars, bound_vars, free_vars, is_first_order, mentions_differential, prime,
+)
 from dl.syntax import (
     ODE, And, Apply, Box, Cmp, Differential, DiffVar, Divide, Exists, FalseF, Formula, Minus,
     Neg, Number, Or, Plus, Power, Term, Times, TrueF, Var,
@@ -88,6 +90,51 @@ def dG(goal: Sequent, pos: int, y: str, a: Term, b: Term):
     rhs = Plus(Times(a, Var(y)), b)
     ghosted = ODE(ode.equations + ((y, rhs),), ode.domain, ode.invariants)
     return (goal.replace(pos, Exists((y,), Box(ghosted, f.body))),)
+
+
+@rule
+def dropODE(goal: Sequent, pos: int, drop):
+    """ODE reduction: drop equations that neither the postcondition, the domain, nor the kept
+    equations look at.
+    ```
+          Γ ⊢ [x'=f(x) & Q]P, Δ
+      ───────────────────────────────── (dropODE)   y ∉ FV(P) ∪ FV(Q) ∪ FV(f), y' ∉ FV(P) ∪ FV(Q),
+        Γ ⊢ [x'=f(x), y'=g(x,y) & Q]P, Δ            x non-empty; y the variables in ``drop``
+    ```
+    Sound: take a run φ of the full system from a state ω with Q all along, and let ψ be φ
+    with y and y' kept at their values in ω.  ψ changes only x and x', and solves x'=f(x)
+    because f does not read y; Q holds along ψ and P at its end exactly when they do along φ,
+    since neither reads y or y' (coincidence).  So every run of the full system ends where a
+    run of the reduced one ends, as far as P can tell.  Only this direction is claimed: it
+    maps solutions of the full system to solutions of the reduced one and never needs a
+    solution for y to exist, so g may be anything (a g that blows up only removes runs of the
+    full system, which makes the conclusion weaker).  The converse, adding equations, is dG.
+    The ODE's ``@invariant`` annotations are hints, not meaning; those that mention a dropped
+    variable are dropped with it."""
+    f, ode = _ode(goal, pos)
+    if isinstance(drop, str) or not all(isinstance(v, str) for v in drop):
+        raise RuleError("dropODE: name the dropped variables as a tuple of names")
+    drop = frozenset(drop)
+    if not drop:
+        raise RuleError("dropODE: no variable to drop")
+    unknown = drop - set(ode.variables)
+    if unknown:
+        raise RuleError(f"dropODE: {', '.join(sorted(unknown))} not an ODE variable of {ode}")
+    kept = tuple((x, e) for x, e in ode.equations if x not in drop)
+    if not kept:
+        raise RuleError("dropODE: at least one equation must stay")
+    # y and y' alike: a dropped variable's differential symbol is no longer bound by the
+    # reduced ODE, so P or Q reading it would read a different value (the ODE syntax already
+    # keeps primes out of Q and the right-hand sides, _ode out of P; checked again here)
+    looked_at = {"the postcondition": free_vars(f.body), "the domain": free_vars(ode.domain)}
+    for x, e in kept:
+        looked_at[f"the right-hand side of {x}'"] = free_vars(e)
+    for where, names in looked_at.items():
+        clash = sorted(y for y in drop if y in names or prime(y) in names)
+        if clash:
+            raise RuleError(f"dropODE: {', '.join(clash)} occurs in {where}")
+    hints = tuple(c for c in ode.invariants if not drop & all_vars(c))   # x' counts as x
+    return (goal.replace(pos, Box(ODE(kept, ode.domain, hints), f.body)),)
 
 
 def _require_continuous(t: Term, changing: frozenset[str], rule_name: str) -> None:
