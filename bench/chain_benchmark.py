@@ -4,7 +4,7 @@ steps, the largest obligation (robots and atoms it mentions), and the ratio of c
 wall times (linear growth doubles the time with N).  The load average is printed with every
 row: the machine is shared, so read the ratios next to it.
 
-    .venv/bin/python bench/chain_benchmark.py [--sizes 1,2,4,8,16,32] [--profile N]
+    .venv/bin/python bench/chain_benchmark.py [--sizes 1,2,4,8,16,32] [--profile N [--profile-out F]]
 
 No proof cache (every obligation goes to z3).  Timings are printed, never asserted.
 """
@@ -72,7 +72,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="1,2,4,8,16,32")
     p.add_argument("--profile", type=int, metavar="N",
-                   help="profile the proof of N followers and print the top functions")
+                   help="profile the proof of N followers and print the top functions "
+                        "(by cumulative and by own time)")
+    p.add_argument("--profile-out", metavar="FILE", help="also write the profile (pstats)")
     args = p.parse_args(argv)
     z3bridge.configure(cache=None, dump_dir=None)
     Z3Clock.install()
@@ -81,7 +83,12 @@ def main(argv=None) -> int:
         prof.enable()
         measure(args.profile)
         prof.disable()
-        pstats.Stats(prof).sort_stats("cumulative").print_stats(30)
+        print(f"profile of N = {args.profile}, load {os.getloadavg()[0]:.1f}")
+        stats = pstats.Stats(prof)
+        if args.profile_out:
+            stats.dump_stats(args.profile_out)
+        stats.sort_stats("cumulative").print_stats(35)
+        stats.sort_stats("tottime").print_stats(35)
         return 0
     sizes = [int(s) for s in args.sizes.split(",")]
     print(f"{'N':>3} {'status':7} {'oblig.':>6} {'wall s':>7} {'cpu s':>7} {'z3 wall':>7} "

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from dl.chain import model
-from dl.chain.model import Mutant, chain_text
+from dl.chain.model import Mutant, chain_text, robot_of
 from dl.chain.proof import obligation_robots, prove, robots
 from dl.parse import parse_archive, parse_formula
 from dl.verify import MODELS_DIR, PROOFS_DIR, load_proof_module, verify_entry, verify_file
@@ -105,6 +105,38 @@ def test_every_obligation_is_about_one_link(chain3):
         k = _link_of(o.label)
         if k is not None and "moves like a leader" not in o.label:
             assert rs <= {k - 1, k}, (o.label, sorted(rs))
+
+
+def _ode_steps(result):
+    """(link, ODE) for every ODE rule applied inside a link's step."""
+    from dl.syntax import ODE as _ODE, Box as _Box
+    out = []
+    for app in result.session.rule_log:
+        k = _link_of(app.label)
+        if k is None or not app.label.startswith("Step") or app.rule not in (
+                "dC", "dI", "dG", "dW", "box_forall", "box_implies_constant"):
+            continue
+        for f in app.goal.succ:
+            if isinstance(f, _Box) and isinstance(f.program, _ODE):
+                out.append((k, f.program))
+    return out
+
+
+def test_a_link_carries_only_its_own_robots_motion(chain3):
+    """dropODE: link k's ODE steps see robots k-1 and k (and the leader's speed and heading,
+    which the domain reads) — the same equations, renamed, for every link k >= 2, so its ODE
+    work does not grow with N."""
+    steps = _ode_steps(chain3)
+    assert {k for k, _ in steps} == {1, 2, 3}
+    for k, ode in steps:
+        followers = {robot_of(v) for v in ode.variables} - {None, 0}
+        assert followers <= {k - 1, k}, (k, ode.variables)
+        if k >= 2:
+            base = {v for v in ode.variables if v not in ("d1", "d2")}
+            assert base == {"lv", "ldx", "ldy", f"fx{k - 1}", f"fy{k - 1}", f"fx{k}",
+                            f"fy{k}", "t"}, (k, ode.variables)
+    applied = [a for a in chain3.session.rule_log if a.rule == "dropODE"]
+    assert applied and all(a.premises[0] != a.goal for a in applied)
 
 
 def test_the_work_per_link_is_the_same_for_every_follower_link(chain3):

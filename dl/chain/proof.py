@@ -37,7 +37,7 @@ from dl.tactics.core import ProofSession, TacticFailed
 from dl.tactics.script import (
     close_by_arithmetic, close_conjuncts, differential_cut, differential_ghost,
     differential_weaken, flatten, formula, ghost, lemma, loop_invariant, obtain, ode_position,
-    run_program, split_goal, triangle_inequality,
+    reduce_ode, run_program, split_goal, triangle_inequality,
 )
 
 D = "(maxfd-minfd)"
@@ -177,7 +177,10 @@ def _link_goals(s: ProofSession, g: int, n: int, box: bool) -> list[tuple[int, i
     """Split the invariant J — in the succedent, or under the ODE box there — into one goal per
     link: ``∧R`` (after ``[]∧`` under a box) along the balanced tree of ``model.loop_invariant``.
     Each half keeps only the facts about its robots (link k needs robots k-2, k-1, k), so every
-    fact is hidden O(log N) times instead of once per link.  Returns (k, goal) pairs."""
+    fact is hidden O(log N) times instead of once per link; under the box, each half's ODE
+    also keeps only the equations its postcondition reads (``dropODE``), so a link's ODE
+    steps see the motion of its own robots (and of the leader's speed and heading, which the
+    domain reads), whatever N is.  Returns (k, goal) pairs."""
     out: list[tuple[int, int]] = []
 
     def split(h: int, lo: int, hi: int) -> None:
@@ -193,6 +196,8 @@ def _link_goals(s: ProofSession, g: int, n: int, box: bool) -> list[tuple[int, i
             pos = 1
         left, right = s.apply(h, "andR", pos)
         for (a, b), part in zip(model.halves(lo, hi), (left, right)):
+            if box:                      # the half's ODE: only its robots' equations
+                part = reduce_ode(s, part)
             split(focus(s, part, set(range(max(a - 2, 0), b + 1))), a, b)
 
     split(g, 1, n)

@@ -178,6 +178,31 @@ def differential_ghost(s: ProofSession, g: int, y: str, a: Term | str, b: Term |
     return g
 
 
+def reduce_ode(s: ProofSession, g: int, keep: frozenset[str] = frozenset()) -> int:
+    """``dropODE``: keep only the equations the postcondition and the domain read — directly,
+    or through the right-hand sides of other kept equations — and those of ``keep``.
+
+    A goal about two robots then carries two robots' motion, however many the model has, so
+    every later ODE step (dC, dI, dG, dW) costs the same for each of them.  Returns ``g``
+    unchanged if every equation is needed."""
+    pos = ode_position(s, g)
+    box = s.sequent(g).at(pos)
+    ode = box.program
+    read = set(free_vars(box.body)) | set(free_vars(ode.domain)) | set(keep)
+    needed = {x for x in ode.variables if x in read or f"{x}'" in read}
+    work = list(needed)
+    while work:                      # a kept equation's right-hand side is read too
+        for v in free_vars(ode.rhs(work.pop())):
+            if v in ode.variables and v not in needed:
+                needed.add(v)
+                work.append(v)
+    drop = tuple(x for x in ode.variables if x not in needed)
+    if not drop or not needed:
+        return g
+    (g,) = s.apply(g, "dropODE", pos, drop, detail=f"drop {', '.join(drop)}")
+    return g
+
+
 def differential_cut(s: ProofSession, g: int, c: Formula | str, label: str) -> int:
     """``dC``: prove ``c`` along the ODE (by dI, or Darboux / barrier / solving / the ∀-unit
     vector method where dI does not apply), then continue with ``c`` in the domain."""
