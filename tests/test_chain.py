@@ -263,6 +263,54 @@ def test_a_chain_plot_shows_every_robot_and_every_link(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def _chain_trace(n: int, moving: bool = True):
+    """A made-up run of a chain: robot k at (k, -k) moving up at speed 1 (or standing)."""
+    from dl.sim.simulate import Trace, TracePoint
+    points = []
+    for t in ([0.0, 0.5, 1.0] if moving else [0.0]):
+        state = {"minfd": 0.5, "maxfd": 2.0, "lx": 0.0, "ly": t}
+        for k in range(1, n + 1):
+            state[f"fx{k}"], state[f"fy{k}"] = float(k) * 0.1, -float(k) + t
+        points.append(TracePoint(t, "ODE", state))
+    return Trace(points=points)
+
+
+def test_dl_simulate_plots_a_chain_as_paths_and_bands():
+    """dl simulate recognises a chain by its variable names: one path per robot, one band
+    line per link (not one panel per variable); the intermediate model's names are not a
+    chain."""
+    pytest.importorskip("matplotlib")
+    from dl.sim import plot as simplot
+    assert simplot.chain_robots({"lx", "ly", "fx", "fy"}) == []
+    assert [r[2] for r in simplot.chain_robots(_chain_trace(3).points[0].state)] == [
+        "leader", "f1", "f2", "f3"]
+    plt = simplot._pyplot()
+    # the run that moves is drawn in colour, the one that stands still in grey
+    fig = simplot._plot_chain(plt, [_chain_trace(3, moving=False), _chain_trace(3)], None,
+                              simplot.chain_robots(_chain_trace(3).points[0].state))
+    paths, bands = fig.axes
+    assert [ln.get_label() for ln in paths.lines if not ln.get_label().startswith("_")] == [
+        "leader", "f1", "f2", "f3"]
+    links = [ln for ln in bands.lines if ln.get_label().startswith("link")]
+    assert [ln.get_label() for ln in links] == ["link 1", "link 2", "link 3"]
+    # link 2: robots 1 and 2 are sqrt(0.1^2 + 1) apart, i.e. (d - minfd)/(maxfd - minfd)
+    d = (0.1 ** 2 + 1) ** 0.5
+    assert list(links[1].get_ydata()) == pytest.approx([(d - 0.5) / 1.5] * 3)
+    plt.close(fig)
+
+
+def test_simulation_samples_prefer_runs_that_move():
+    """Many sampled initial states have the leader faster than the domain's bound, so the
+    run stands still where it starts; the samples kept for a plot prefer runs that move."""
+    from dl.sim.simulate import SimOptions, simulate
+    problem = entry(2).expanded_problem()
+    every = simulate(problem, runs=8, steps=1, seed=0, options=SimOptions(keep=8)).samples
+    moving = sum(tr.duration > 0 for tr in every)
+    assert 2 <= moving < len(every)             # both kinds occur in these 8 runs
+    kept = simulate(problem, runs=8, steps=1, seed=0, options=SimOptions(keep=2)).samples
+    assert len(kept) == 2 and all(tr.duration > 0 for tr in kept)
+
+
 def test_dl_chain_explain_writes_the_proof_sketch(tmp_path, chain1):
     from dl.chain.command import _write_explanation
     out = tmp_path / "chain1.md"

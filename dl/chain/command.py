@@ -179,14 +179,16 @@ def _plot(out: str, entry, n: int, quiet: bool) -> int:
     from dl.chain.plot import PlotUnavailable, plot_chain
     from dl.sim.simulate import Unsupported, simulate
     try:
-        res = simulate(entry.expanded_problem(), runs=1, steps=8, seed=0)
+        # a few runs: some stand still where they start (the leader sampled faster than
+        # the domain's speed bound allows); the longest is drawn
+        res = simulate(entry.expanded_problem(), runs=4, steps=8, seed=0)
     except Unsupported as exc:
         return _err(f"dl chain --plot: cannot simulate: {exc}")
-    trace = res.counterexample or (res.samples[0] if res.samples else None)
+    trace = res.counterexample or max(res.samples, key=lambda tr: tr.duration, default=None)
     if trace is None:
         return _err("dl chain --plot: the simulation produced no run to plot")
     try:
-        plot_chain(trace, n, out, title=f"{n} follower(s): paths in the plane (o = start)")
+        plot_chain(trace, n, out, title=f"dl chain {n}: one simulated run")
     except PlotUnavailable as exc:
         return _err(f"dl chain: {exc}")
     except (OSError, ValueError) as exc:

@@ -9,7 +9,8 @@ put together (``docs/chain.md`` explains it for a student):
   Post: the intermediate Post as one lemma about any two robots, instantiated per link . prove_post
   Step: the controls of all robots run once, then the ODE's postcondition J is
     split into one goal per link ([]∧, ∧R), and each link goal keeps only the
-    facts about its own robots (weakening) ...................................... prove_step
+    facts about its own robots (weakening) and only the equations its
+    postcondition and domain read (dropODE) .................................... prove_step
   link 1: the intermediate proof itself ............................................ prove_link
   link k >= 2: first a lemma that robot k-1 moves like a leader — speed s <= D/T,
     y-velocity >= 0 — from link k-1's invariant and its chase rule ............ predecessor_lemma
@@ -19,7 +20,10 @@ put together (``docs/chain.md`` explains it for a student):
 
 No arithmetic obligation mentions robots of two different links: each link goal is weakened to
 its link before any arithmetic, and every ODE cut's obligations are weakened to the link's robots
-too (the shared ODE domain speaks about the leader).  So z3's work per link is constant.
+too (the shared ODE domain speaks about the leader).  So z3's work per link is constant.  Nor
+does a link's ODE: it keeps the equations of robots k-1 and k, the clock, and the leader's
+speed and heading (the domain reads lv and ldy), so every dC, dI, dG, dW of a link costs the
+same for every k and every N.
 """
 from __future__ import annotations
 

@@ -2,7 +2,9 @@
 
 For follow-the-leader models (variables ``lx, ly, fx, fy``): the leader's and the follower's
 paths in the plane, and the distance |l - f| over time against the band ``minfd..maxfd``
-(when those names exist).  Otherwise: every variable that changes, over time.  The format
+(when those names exist).  For a chain (``dl chain N``: ``lx, ly`` and ``fx1, fy1, ...,
+fxN, fyN``): every robot's path, and every link's distance |r(k-1) - rk| in its band.
+Otherwise: every variable that changes, over time.  The format
 (PNG, SVG, PDF) follows the file extension.
 """
 from __future__ import annotations
@@ -40,7 +42,10 @@ def plot_traces(traces: list[Trace], out: str | Path, title: str = "",
     if not traces:
         raise ValueError("nothing to plot: no trace has any state")
     names = set(traces[0].points[0].state)
-    if {"lx", "ly", "fx", "fy"} <= names:
+    robots = chain_robots(names)
+    if robots:
+        fig = _plot_chain(plt, traces, highlight, robots)
+    elif {"lx", "ly", "fx", "fy"} <= names:
         fig = _plot_follow(plt, traces, highlight)
     else:
         fig = _plot_variables(plt, traces, highlight)
@@ -119,6 +124,74 @@ def _plot_follow(plt, traces, highlight):
     ax2.set_xlabel("time")
     ax2.grid(alpha=0.3)
     ax2.legend(loc="best", fontsize=8)
+    return fig
+
+
+def chain_robots(names) -> list[tuple[str, str, str]]:
+    """The robots of a chain model, in chain order, as (x, y, name): the leader ``lx, ly``,
+    then followers ``fx1, fy1``, ``fx2, fy2``, ... as long as both names exist.  Empty if
+    the state is not a chain's (no ``fx1, fy1``)."""
+    if not {"lx", "ly", "fx1", "fy1"} <= set(names):
+        return []
+    out = [("lx", "ly", "leader")]
+    while f"fx{len(out)}" in names and f"fy{len(out)}" in names:
+        out.append((f"fx{len(out)}", f"fy{len(out)}", f"f{len(out)}"))
+    return out
+
+
+def _plot_chain(plt, traces, highlight, robots):
+    """Every robot's path; every link (robot k-1, robot k) as its distance relative to the
+    band, 0 = minfd and 1 = maxfd.  The main run (the highlighted one, else the longest) is drawn
+    in one colour per robot and per link, the other runs faintly."""
+    fig, (paths, bands) = plt.subplots(1, 2, figsize=(12, 5.2))
+    colours = plt.get_cmap("viridis")
+    main = highlight or max(traces, key=lambda tr: tr.duration)     # the first, if none moves
+    n = len(robots) - 1
+    s0 = main.points[0].state
+    band = "minfd" in s0 and "maxfd" in s0 and s0["maxfd"] != s0["minfd"]
+    for tr in traces:
+        is_main = tr is main
+        st = _style(tr, highlight, 0) if is_main else {"lw": 0.7, "alpha": 0.3, "zorder": 1}
+        ts = [p.time for p in tr.points]
+        d0 = tr.points[0].state
+        for k, (xv, yv, name) in enumerate(robots):
+            c = colours(k / max(n, 1)) if is_main else "tab:gray"
+            xs = [p.state[xv] for p in tr.points]
+            ys = [p.state[yv] for p in tr.points]
+            paths.plot(xs, ys, color=c, label=name if is_main and n <= 12 else None, **st)
+            paths.plot(xs[:1], ys[:1], "o", color=c, ms=3 if is_main else 2)
+            if tr.violation:
+                paths.plot(xs[-1:], ys[-1:], "x", color="red", ms=8, mew=2)
+            if k == 0:
+                continue
+            px, py = robots[k - 1][:2]
+            ds = [math.hypot(p.state[px] - p.state[xv], p.state[py] - p.state[yv])
+                  for p in tr.points]
+            if band:
+                lo, hi = d0["minfd"], d0["maxfd"]
+                ds = [(d - lo) / (hi - lo) for d in ds]
+            bands.plot(ts, ds, color=c, label=f"link {k}" if is_main and n <= 12 else None,
+                       **st)
+    paths.set_xlabel("x")
+    paths.set_ylabel("y")
+    paths.set_title(f"{n} follower(s): paths in the plane (o = start)")
+    paths.set_aspect("equal", adjustable="datalim")
+    paths.grid(alpha=0.3)
+    if band:
+        bands.axhspan(0.0, 1.0, color="tab:green", alpha=0.08)
+        bands.axhline(0.0, color="black", lw=1)
+        bands.axhline(1.0, color="black", lw=1)
+        bands.set_ylabel("(|r(k-1) - rk| - minfd) / (maxfd - minfd)")
+        bands.set_title(f"every link in its band minfd={s0['minfd']:.3g} .. "
+                        f"maxfd={s0['maxfd']:.3g}")
+    else:
+        bands.set_ylabel("|r(k-1) - rk|")
+        bands.set_title("every link's distance over time")
+    bands.set_xlabel("time")
+    bands.grid(alpha=0.3)
+    if n <= 12:                      # a legend for 32 robots hides the picture
+        paths.legend(loc="best", fontsize=8)
+        bands.legend(loc="best", fontsize=8)
     return fig
 
 

@@ -214,7 +214,7 @@ class SimResult:
     worst_margin: float           # smallest margin of Post over every checkpoint of every run
     worst_trace: Trace | None     # the run where it was found
     counterexample: Trace | None  # the first run violating Post in floats (None if none found)
-    samples: list[Trace]          # the first few runs, for plots
+    samples: list[Trace]          # the first few runs (preferring runs that move), for plots
     strategy: str
     seed: int
     steps: int
@@ -841,6 +841,12 @@ def simulate(problem, runs: int = 50, steps: int = 10, seed: int = 0,
         done += 1
         if len(samples) < o.keep:
             samples.append(tr)
+        elif tr.duration > 0:
+            # the samples are for plots: a run that moves shows more than one blocked where
+            # it started (e.g. a leader sampled faster than its domain allows)
+            still = next((j for j, kept in enumerate(samples) if kept.duration == 0), None)
+            if still is not None:
+                samples[still] = tr
         if tr.margin < worst or worst_trace is None:
             worst, worst_trace = tr.margin, tr
         if outcome == "violation":
