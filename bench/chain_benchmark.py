@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 from dl.arith import z3bridge  # noqa: E402
 from dl.chain.command import paused_gc  # noqa: E402
 from dl.chain.model import chain_text  # noqa: E402
-from dl.chain.proof import obligation_robots, prove  # noqa: E402
+from dl.chain.proof import prove  # noqa: E402
 from dl.parse import parse_archive  # noqa: E402
 from dl.verify import verify_entry  # noqa: E402
 
@@ -53,6 +53,15 @@ class Z3Clock:
         z3bridge.decide = timed
 
 
+_ROBOT_NAME = re.compile(r"\b(?:f(?:v)?[xy]([0-9]+)|(lx|ly|lv|ldx|ldy|la|r))\b")
+
+
+def robots_in_text(text: str) -> int:
+    """How many robots an obligation's text names (a regular expression over the names, so
+    that the column costs nothing next to the proof; the tests use the parser)."""
+    return len({m.group(1) or "0" for m in _ROBOT_NAME.finditer(text)})
+
+
 def measure(n: int):
     entry = parse_archive(chain_text(n), f"<chain {n}>").entries[0]
     load = os.getloadavg()[0]
@@ -63,7 +72,7 @@ def measure(n: int):
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     z3s = result.z3_seconds
     steps = len(result.session.provable.steps)
-    widest = max((len(obligation_robots(o.formula)) for o in result.obligations), default=0)
+    widest = max((robots_in_text(o.formula) for o in result.obligations), default=0)
     biggest = max((atoms(o.formula) for o in result.obligations), default=0)
     return result, wall, cpu, z3s, Z3Clock.cpu, steps, widest, biggest, load
 
@@ -71,6 +80,9 @@ def measure(n: int):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="1,2,4,8,16,32")
+    p.add_argument("--repeat", type=int, default=1, metavar="R",
+                   help="prove each size R times and keep the run with the least CPU time "
+                        "(the machine is shared: the minimum is the least disturbed run)")
     p.add_argument("--profile", type=int, metavar="N",
                    help="profile the proof of N followers and print the top functions "
                         "(by cumulative and by own time)")
@@ -93,19 +105,24 @@ def main(argv=None) -> int:
     sizes = [int(s) for s in args.sizes.split(",")]
     print(f"{'N':>3} {'status':7} {'oblig.':>6} {'wall s':>7} {'cpu s':>7} {'z3 wall':>7} "
           f"{'z3 cpu':>7} {'rest cpu':>8} {'steps':>6} {'robots':>6} {'atoms':>5} "
-          f"{'wall x':>6} {'cpu x':>6} {'z3cpu x':>7} {'load':>5}")
+          f"{'wall x':>6} {'cpu x':>6} {'z3cpu x':>7} {'z3 ms/q':>7} {'load':>5}")
     prev = None
     for n in sizes:
-        result, wall, cpu, z3s, z3cpu, steps, widest, biggest, load = measure(n)
+        runs = [measure(n) for _ in range(max(args.repeat, 1))]
+        result, wall, cpu, z3s, z3cpu, steps, widest, biggest, load = min(runs,
+                                                                           key=lambda r: r[2])
         ratios = (f"{wall / prev[0]:6.2f} {cpu / prev[1]:6.2f} {z3cpu / prev[2]:7.2f}" if prev
                   else f"{'':6} {'':6} {'':7}")
         print(f"{n:3} {result.status:7} {len(result.obligations):6} {wall:7.2f} {cpu:7.2f} "
               f"{z3s:7.2f} {z3cpu:7.2f} {cpu - z3cpu:8.2f} {steps:6} {widest:6} {biggest:5} "
-              f"{ratios} {load:5.1f}", flush=True)
+              f"{ratios} {1000 * z3cpu / max(len(result.obligations), 1):7.1f} {load:5.1f}",
+              flush=True)
         prev = (wall, cpu, z3cpu)
     print("wall x, cpu x, z3cpu x: ratio to the previous row; robots: the most robots one "
           "obligation mentions (2 = one link); atoms: the most comparisons in one obligation; "
-          f"load: 1-minute load average when the row started ({os.cpu_count()} cores)")
+          "z3 ms/q: z3 CPU per obligation; "
+          f"load: 1-minute load average when the row started ({os.cpu_count()} cores)"
+          + (f"; each row the least-CPU of {args.repeat} runs" if args.repeat > 1 else ""))
     return 0
 
 

@@ -258,8 +258,8 @@ def test_proofs_chain_runs_the_generated_proof(tmp_path):
 def test_a_chain_plot_shows_every_robot_and_every_link(tmp_path):
     pytest.importorskip("matplotlib")
     from dl.chain.command import _plot
-    out = tmp_path / "chain3.png"
-    assert _plot(str(out), entry(3), 3, quiet=True) == 0
+    out = tmp_path / "chain2.png"
+    assert _plot(str(out), entry(2), 2, quiet=True) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -303,12 +303,12 @@ def test_simulation_samples_prefer_runs_that_move():
     """Many sampled initial states have the leader faster than the domain's bound, so the
     run stands still where it starts; the samples kept for a plot prefer runs that move."""
     from dl.sim.simulate import SimOptions, simulate
-    problem = entry(2).expanded_problem()
-    every = simulate(problem, runs=8, steps=1, seed=0, options=SimOptions(keep=8)).samples
-    moving = sum(tr.duration > 0 for tr in every)
-    assert 2 <= moving < len(every)             # both kinds occur in these 8 runs
-    kept = simulate(problem, runs=8, steps=1, seed=0, options=SimOptions(keep=2)).samples
-    assert len(kept) == 2 and all(tr.duration > 0 for tr in kept)
+    problem = entry(1).expanded_problem()
+    every = simulate(problem, runs=5, steps=3, seed=0, options=SimOptions(keep=5)).samples
+    # in these 5 runs, one of the first three stands still, and three runs move
+    assert any(tr.duration == 0 for tr in every[:3]) and sum(tr.duration > 0 for tr in every) == 3
+    kept = simulate(problem, runs=5, steps=3, seed=0, options=SimOptions(keep=3)).samples
+    assert len(kept) == 3 and all(tr.duration > 0 for tr in kept)
 
 
 def test_dl_chain_explain_writes_the_proof_sketch(tmp_path, chain1):

@@ -181,7 +181,7 @@ def _plot(out: str, entry, n: int, quiet: bool) -> int:
     try:
         # a few runs: some stand still where they start (the leader sampled faster than
         # the domain's speed bound allows); the longest is drawn
-        res = simulate(entry.expanded_problem(), runs=4, steps=8, seed=0)
+        res = simulate(entry.expanded_problem(), runs=3, steps=8, seed=0)
     except Unsupported as exc:
         return _err(f"dl chain --plot: cannot simulate: {exc}")
     trace = res.counterexample or max(res.samples, key=lambda tr: tr.duration, default=None)
