@@ -94,13 +94,15 @@ def dG(goal: Sequent, pos: int, y: str, a: Term, b: Term):
 
 @rule
 def dropODE(goal: Sequent, pos: int, drop):
-    """ODE reduction: drop equations that neither the postcondition, the domain, nor the kept
-    equations look at.
+    """ODE reduction: drop the equations that nothing kept reads.
     ```
           Γ ⊢ [x'=f(x) & Q]P, Δ
       ───────────────────────────────── (dropODE)   y ∉ FV(P) ∪ FV(Q) ∪ FV(f), y' ∉ FV(P) ∪ FV(Q),
         Γ ⊢ [x'=f(x), y'=g(x,y) & Q]P, Δ            x non-empty; y the variables in ``drop``
     ```
+    Nothing kept reads y: neither the postcondition P, nor the domain Q, nor the kept
+    right-hand sides f.
+
     Sound: take a run φ of the full system from a state ω with Q all along, and let ψ be φ
     with y and y' kept at their values in ω.  ψ changes only x and x', and solves x'=f(x)
     because f does not read y; Q holds along ψ and P at its end exactly when they do along φ,
