@@ -518,6 +518,8 @@ def test_dropODE_refuses_differential_symbols_of_dropped_variables():
     # after the ODE y' is 2; the reduced ODE would leave y' at its initial value 0
     refuse(S(["y'=0"], ["[{x'=1, y'=2}]y'<=0"]), "dropODE", 1, ("y",))
     refuse(S([], ["[{x'=1, y'=2}](x>=0 & (y)'>=0)"]), "dropODE", 1, ("y",))
+    # an unexpanded program symbol may read any variable: nothing is known not to read y
+    refuse(S([], ["[{x'=1, y'=1}][a;]x>0"]), "dropODE", 1, ("y",))
 
 
 def test_dbx_and_barrier_context():
