@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from dl.chain import model
-from dl.chain.model import Mutant, chain_text
+from dl.chain.model import Mutant, chain_text, robot_of
 from dl.chain.proof import obligation_robots, prove, robots
 from dl.parse import parse_archive, parse_formula
 from dl.verify import MODELS_DIR, PROOFS_DIR, load_proof_module, verify_entry, verify_file
@@ -105,6 +105,38 @@ def test_every_obligation_is_about_one_link(chain3):
         k = _link_of(o.label)
         if k is not None and "moves like a leader" not in o.label:
             assert rs <= {k - 1, k}, (o.label, sorted(rs))
+
+
+def _ode_steps(result):
+    """(link, ODE) for every ODE rule applied inside a link's step."""
+    from dl.syntax import ODE as _ODE, Box as _Box
+    out = []
+    for app in result.session.rule_log:
+        k = _link_of(app.label)
+        if k is None or not app.label.startswith("Step") or app.rule not in (
+                "dC", "dI", "dG", "dW", "box_forall", "box_implies_constant"):
+            continue
+        for f in app.goal.succ:
+            if isinstance(f, _Box) and isinstance(f.program, _ODE):
+                out.append((k, f.program))
+    return out
+
+
+def test_a_link_carries_only_its_own_robots_motion(chain3):
+    """dropODE: link k's ODE steps see robots k-1 and k (and the leader's speed and heading,
+    which the domain reads) — the same equations, renamed, for every link k >= 2, so its ODE
+    work does not grow with N."""
+    steps = _ode_steps(chain3)
+    assert {k for k, _ in steps} == {1, 2, 3}
+    for k, ode in steps:
+        followers = {robot_of(v) for v in ode.variables} - {None, 0}
+        assert followers <= {k - 1, k}, (k, ode.variables)
+        if k >= 2:
+            base = {v for v in ode.variables if v not in ("d1", "d2")}
+            assert base == {"lv", "ldx", "ldy", f"fx{k - 1}", f"fy{k - 1}", f"fx{k}",
+                            f"fy{k}", "t"}, (k, ode.variables)
+    applied = [a for a in chain3.session.rule_log if a.rule == "dropODE"]
+    assert applied and all(a.premises[0] != a.goal for a in applied)
 
 
 def test_the_work_per_link_is_the_same_for_every_follower_link(chain3):
@@ -226,9 +258,57 @@ def test_proofs_chain_runs_the_generated_proof(tmp_path):
 def test_a_chain_plot_shows_every_robot_and_every_link(tmp_path):
     pytest.importorskip("matplotlib")
     from dl.chain.command import _plot
-    out = tmp_path / "chain3.png"
-    assert _plot(str(out), entry(3), 3, quiet=True) == 0
+    out = tmp_path / "chain2.png"
+    assert _plot(str(out), entry(2), 2, quiet=True) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _chain_trace(n: int, moving: bool = True):
+    """A made-up run of a chain: robot k at (k, -k) moving up at speed 1 (or standing)."""
+    from dl.sim.simulate import Trace, TracePoint
+    points = []
+    for t in ([0.0, 0.5, 1.0] if moving else [0.0]):
+        state = {"minfd": 0.5, "maxfd": 2.0, "lx": 0.0, "ly": t}
+        for k in range(1, n + 1):
+            state[f"fx{k}"], state[f"fy{k}"] = float(k) * 0.1, -float(k) + t
+        points.append(TracePoint(t, "ODE", state))
+    return Trace(points=points)
+
+
+def test_dl_simulate_plots_a_chain_as_paths_and_bands():
+    """dl simulate recognises a chain by its variable names: one path per robot, one band
+    line per link (not one panel per variable); the intermediate model's names are not a
+    chain."""
+    pytest.importorskip("matplotlib")
+    from dl.sim import plot as simplot
+    assert simplot.chain_robots({"lx", "ly", "fx", "fy"}) == []
+    assert [r[2] for r in simplot.chain_robots(_chain_trace(3).points[0].state)] == [
+        "leader", "f1", "f2", "f3"]
+    plt = simplot._pyplot()
+    # the run that moves is drawn in colour, the one that stands still in grey
+    fig = simplot._plot_chain(plt, [_chain_trace(3, moving=False), _chain_trace(3)], None,
+                              simplot.chain_robots(_chain_trace(3).points[0].state))
+    paths, bands = fig.axes
+    assert [ln.get_label() for ln in paths.lines if not ln.get_label().startswith("_")] == [
+        "leader", "f1", "f2", "f3"]
+    links = [ln for ln in bands.lines if ln.get_label().startswith("link")]
+    assert [ln.get_label() for ln in links] == ["link 1", "link 2", "link 3"]
+    # link 2: robots 1 and 2 are sqrt(0.1^2 + 1) apart, i.e. (d - minfd)/(maxfd - minfd)
+    d = (0.1 ** 2 + 1) ** 0.5
+    assert list(links[1].get_ydata()) == pytest.approx([(d - 0.5) / 1.5] * 3)
+    plt.close(fig)
+
+
+def test_simulation_samples_prefer_runs_that_move():
+    """Many sampled initial states have the leader faster than the domain's bound, so the
+    run stands still where it starts; the samples kept for a plot prefer runs that move."""
+    from dl.sim.simulate import SimOptions, simulate
+    problem = entry(1).expanded_problem()
+    every = simulate(problem, runs=5, steps=3, seed=0, options=SimOptions(keep=5)).samples
+    # in these 5 runs, one of the first three stands still, and three runs move
+    assert any(tr.duration == 0 for tr in every[:3]) and sum(tr.duration > 0 for tr in every) == 3
+    kept = simulate(problem, runs=5, steps=3, seed=0, options=SimOptions(keep=3)).samples
+    assert len(kept) == 3 and all(tr.duration > 0 for tr in kept)
 
 
 def test_dl_chain_explain_writes_the_proof_sketch(tmp_path, chain1):

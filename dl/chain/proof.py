@@ -9,7 +9,8 @@ put together (``docs/chain.md`` explains it for a student):
   Post: the intermediate Post as one lemma about any two robots, instantiated per link . prove_post
   Step: the controls of all robots run once, then the ODE's postcondition J is
     split into one goal per link ([]∧, ∧R), and each link goal keeps only the
-    facts about its own robots (weakening) ...................................... prove_step
+    facts about its own robots (weakening) and only the equations its
+    postcondition and domain read (dropODE) .................................... prove_step
   link 1: the intermediate proof itself ............................................ prove_link
   link k >= 2: first a lemma that robot k-1 moves like a leader — speed s <= D/T,
     y-velocity >= 0 — from link k-1's invariant and its chase rule ............ predecessor_lemma
@@ -19,7 +20,10 @@ put together (``docs/chain.md`` explains it for a student):
 
 No arithmetic obligation mentions robots of two different links: each link goal is weakened to
 its link before any arithmetic, and every ODE cut's obligations are weakened to the link's robots
-too (the shared ODE domain speaks about the leader).  So z3's work per link is constant.
+too (the shared ODE domain speaks about the leader).  So z3's work per link is constant.  Nor
+does a link's ODE: it keeps the equations of robots k-1 and k, the clock, and the leader's
+speed and heading (the domain reads lv and ldy), so every dC, dI, dG, dW of a link costs the
+same for every k and every N.
 """
 from __future__ import annotations
 
@@ -37,7 +41,7 @@ from dl.tactics.core import ProofSession, TacticFailed
 from dl.tactics.script import (
     close_by_arithmetic, close_conjuncts, differential_cut, differential_ghost,
     differential_weaken, flatten, formula, ghost, lemma, loop_invariant, obtain, ode_position,
-    run_program, split_goal, triangle_inequality,
+    reduce_ode, run_program, split_goal, triangle_inequality,
 )
 
 D = "(maxfd-minfd)"
@@ -177,7 +181,10 @@ def _link_goals(s: ProofSession, g: int, n: int, box: bool) -> list[tuple[int, i
     """Split the invariant J — in the succedent, or under the ODE box there — into one goal per
     link: ``∧R`` (after ``[]∧`` under a box) along the balanced tree of ``model.loop_invariant``.
     Each half keeps only the facts about its robots (link k needs robots k-2, k-1, k), so every
-    fact is hidden O(log N) times instead of once per link.  Returns (k, goal) pairs."""
+    fact is hidden O(log N) times instead of once per link; under the box, each half's ODE
+    also keeps only the equations its postcondition reads (``dropODE``), so a link's ODE
+    steps see the motion of its own robots (and of the leader's speed and heading, which the
+    domain reads), whatever N is.  Returns (k, goal) pairs."""
     out: list[tuple[int, int]] = []
 
     def split(h: int, lo: int, hi: int) -> None:
@@ -193,6 +200,8 @@ def _link_goals(s: ProofSession, g: int, n: int, box: bool) -> list[tuple[int, i
             pos = 1
         left, right = s.apply(h, "andR", pos)
         for (a, b), part in zip(model.halves(lo, hi), (left, right)):
+            if box:                      # the half's ODE: only its robots' equations
+                part = reduce_ode(s, part)
             split(focus(s, part, set(range(max(a - 2, 0), b + 1))), a, b)
 
     split(g, 1, n)
