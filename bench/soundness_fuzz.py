@@ -1,0 +1,443 @@
+"""Semantic soundness fuzzer: random small dL statements, proved by ``auto``, re-checked by runs.
+
+    python bench/soundness_fuzz.py --count 400 --seed 1
+
+Each random statement ``pre -> [a]post`` (polynomial terms, assignments, ``x:=*``, tests,
+choices, loops with random ``@invariant`` hints, and ODEs whose solutions are polynomials such
+as ``x'=v, v'=a``) is printed as a ``.kyx`` archive, read back by the archive reader (the
+Problem must be the generated formula: printer and reader are part of the trusted base) and
+verified by the real pipeline (``dl.verify.verify_entry``: ``auto`` through the kernel, then the
+verdict step).
+
+* **proved** statements are attacked by exact semantics: from random rational initial states
+  that satisfy ``pre``, random runs of ``a`` are executed in exact rationals -- assignments
+  exactly, ``x:=*`` with random rationals, loops for 0..3 rounds, ODEs by their exact
+  polynomial solution (found by Picard iteration, which stops at a fixpoint exactly when the
+  solution is a polynomial) for a random rational duration, kept only when z3 shows the
+  evolution domain holds at every time in ``[0, T]`` (a univariate question, decided
+  exactly).  A run ending in a state where ``post`` is false, evaluated in ``Fraction``, is a
+  **counterexample to a proved statement: a soundness hole**.
+* **refuted** statements (first-order ones only are refuted without ``--falsify``) must come
+  with a counterexample at which exact evaluation makes the statement false.
+
+The evaluator here is independent of ``dl.sim`` and ``dl.arith.exact`` on purpose: it must
+not share a bug with the code it checks.  ``tests/test_redteam_fuzz.py`` runs a small seeded
+sample; this script runs long campaigns.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import resource
+import sys
+import time
+from fractions import Fraction
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import sympy  # noqa: E402
+import z3  # noqa: E402
+
+from dl.parse.reader import parse_archive  # noqa: E402
+from dl.printer import pretty  # noqa: E402
+from dl.syntax import (  # noqa: E402
+    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Divide, Imply, Loop, Minus, Neg, Not,
+    Number, Or, Plus, Power, Test, Times, TrueF, Var,
+)
+
+VARS = ("x", "y", "v")
+OPS = (">=", ">", "<=", "<", "=", "!=")
+
+
+# ───────────────────────────── random statements ─────────────────────────────
+
+class Gen:
+    """Random syntax from one ``random.Random``: the same seed gives the same statements."""
+
+    def __init__(self, rng: random.Random):
+        self.r = rng
+
+    def term(self, depth: int = 2):
+        r = self.r
+        if depth == 0 or r.random() < 0.35:
+            if r.random() < 0.6:
+                return Var(r.choice(VARS))
+            return Number(r.randint(-2, 3))
+        k = r.randrange(6)
+        a = self.term(depth - 1)
+        if k == 0:
+            return Plus(a, self.term(depth - 1))
+        if k == 1:
+            return Minus(a, self.term(depth - 1))
+        if k == 2:
+            return Times(a, self.term(depth - 1))
+        if k == 3:
+            return Neg(a)
+        if k == 4:
+            return Power(a, Number(2))
+        return a
+
+    def atom(self, depth: int = 1):
+        op = self.r.choice(OPS[:4] if self.r.random() < 0.8 else OPS)
+        return Cmp(op, self.term(depth), self.term(depth))
+
+    def formula(self, depth: int = 1):
+        r = self.r
+        if depth == 0 or r.random() < 0.5:
+            return self.atom()
+        k = r.randrange(3)
+        a, b = self.formula(depth - 1), self.formula(depth - 1)
+        return (And, Or, Imply)[k](a, b)
+
+    def ode(self):
+        r = self.r
+        # right-hand sides with polynomial solutions: a triangular (nilpotent) system
+        templates = [
+            (("x", Number(r.randint(-2, 2))),),
+            (("x", Var("v")),),
+            (("x", Var("v")), ("v", Number(r.randint(-2, 2)))),
+            (("x", Var("v")), ("v", Var("y"))),
+            (("x", Number(1)), ("y", Var("x"))),
+            (("y", Var("v")), ("v", Neg(Number(1)))),
+            (("x", Plus(Var("v"), Var("y"))), ("v", Number(r.randint(-1, 1)))),
+        ]
+        eqs = r.choice(templates)
+        domain = TrueF() if r.random() < 0.4 else self.atom()
+        hints = (self.atom(),) if r.random() < 0.2 else ()
+        if getattr(self, "pre", None) is not None and r.random() < 0.3:
+            hints = (self.pre,) + hints
+        return ODE(eqs, domain, hints)
+
+    def program(self, depth: int = 2):
+        r = self.r
+        if depth == 0 or r.random() < 0.3:
+            k = r.randrange(5)
+            if k == 0 or k == 1:
+                return Assign(r.choice(VARS), self.term(1))
+            if k == 2:
+                return AssignAny(r.choice(VARS))
+            if k == 3:
+                return Test(self.atom())
+            return self.ode()
+        k = r.randrange(3)
+        if k == 0:
+            return Compose(self.program(depth - 1), self.program(depth - 1))
+        if k == 1:
+            return Choice(self.program(depth - 1), self.program(depth - 1))
+        hints = tuple(self.atom() for _ in range(r.randint(0, 2)))
+        if getattr(self, "pre", None) is not None and r.random() < 0.5:
+            hints = (self.pre,) + hints
+        return Loop(self.program(depth - 1), hints)
+
+    def statement(self):
+        r = self.r
+        pre, post = self.formula(1), self.formula(1)
+        if r.random() < 0.4:            # invariance questions are where provers cut corners
+            post = pre if r.random() < 0.5 else self.atom()
+            self.pre = pre
+        else:
+            self.pre = None
+        prog = self.program(2)
+        if r.random() < 0.15:
+            return Imply(pre, Box(prog, Box(self.program(1), post)))
+        return Imply(pre, Box(prog, post))
+
+
+# ───────────────────────────── exact semantics ─────────────────────────────
+
+class Unknown(Exception):
+    """This evaluator cannot say (a construct it does not run, a run it cannot certify)."""
+
+
+def ev(t, s: dict) -> Fraction:
+    match t:
+        case Number(v):
+            return Fraction(v)
+        case Var(n):
+            return s[n]
+        case Neg(a):
+            return -ev(a, s)
+        case Plus(a, b):
+            return ev(a, s) + ev(b, s)
+        case Minus(a, b):
+            return ev(a, s) - ev(b, s)
+        case Times(a, b):
+            return ev(a, s) * ev(b, s)
+        case Divide(a, b):
+            d = ev(b, s)
+            if d == 0:
+                raise Unknown("division by zero")
+            return ev(a, s) / d
+        case Power(a, Number(n)) if Fraction(n).denominator == 1 and n >= 0:
+            return ev(a, s) ** int(n)
+    raise Unknown(f"term {t!r}")
+
+
+_CMPS = {"=": lambda a, b: a == b, "!=": lambda a, b: a != b, "<": lambda a, b: a < b,
+         "<=": lambda a, b: a <= b, ">": lambda a, b: a > b, ">=": lambda a, b: a >= b}
+
+
+def truth(f, s: dict) -> bool:
+    """Exact truth value of a first-order, quantifier-free formula."""
+    match f:
+        case TrueF():
+            return True
+        case Cmp(op, a, b):
+            return _CMPS[op](ev(a, s), ev(b, s))
+        case Not(p):
+            return not truth(p, s)
+        case And(p, q):
+            return truth(p, s) and truth(q, s)
+        case Or(p, q):
+            return truth(p, s) or truth(q, s)
+        case Imply(p, q):
+            return (not truth(p, s)) or truth(q, s)
+    raise Unknown(f"formula {type(f).__name__}")
+
+
+T = sympy.Symbol("t")
+
+
+def _sym(term, env: dict):
+    match term:
+        case Number(v):
+            return sympy.Rational(Fraction(v).numerator, Fraction(v).denominator)
+        case Var(n):
+            return env[n]
+        case Neg(a):
+            return -_sym(a, env)
+        case Plus(a, b):
+            return _sym(a, env) + _sym(b, env)
+        case Minus(a, b):
+            return _sym(a, env) - _sym(b, env)
+        case Times(a, b):
+            return _sym(a, env) * _sym(b, env)
+        case Power(a, Number(n)):
+            return _sym(a, env) ** int(n)
+    raise Unknown(f"ODE term {term!r}")
+
+
+def solution(ode: ODE, s: dict) -> dict:
+    """The exact solution from state ``s`` as polynomials in ``t`` (Picard iteration, which
+    reaches a fixpoint exactly when the solution is a polynomial)."""
+    env = {n: sympy.Rational(v.numerator, v.denominator) for n, v in s.items()}
+    cur = dict(env)
+    for _ in range(8):
+        nxt = dict(env)
+        for x, rhs in ode.equations:
+            nxt[x] = sympy.expand(env[x] + sympy.integrate(_sym(rhs, cur).subs(T, T), (T, 0, T)))
+        if all(sympy.expand(nxt[x] - cur[x]) == 0 for x, _ in ode.equations):
+            return cur
+        cur = nxt
+    raise Unknown("the ODE's solution is not a polynomial")
+
+
+def _z3_term(term, env: dict):
+    match term:
+        case Number(v):
+            return z3.RealVal(str(Fraction(v)))
+        case Var(n):
+            return env[n]
+        case Neg(a):
+            return -_z3_term(a, env)
+        case Plus(a, b):
+            return _z3_term(a, env) + _z3_term(b, env)
+        case Minus(a, b):
+            return _z3_term(a, env) - _z3_term(b, env)
+        case Times(a, b):
+            return _z3_term(a, env) * _z3_term(b, env)
+        case Power(a, Number(n)):
+            base, out = _z3_term(a, env), z3.RealVal(1)
+            for _ in range(int(n)):
+                out = out * base
+            return out
+    raise Unknown(f"term {term!r}")
+
+
+def _z3_formula(f, env: dict):
+    ops = {"=": lambda a, b: a == b, "!=": lambda a, b: a != b, "<": lambda a, b: a < b,
+           "<=": lambda a, b: a <= b, ">": lambda a, b: a > b, ">=": lambda a, b: a >= b}
+    match f:
+        case TrueF():
+            return z3.BoolVal(True)
+        case Cmp(op, a, b):
+            return ops[op](_z3_term(a, env), _z3_term(b, env))
+        case Not(p):
+            return z3.Not(_z3_formula(p, env))
+        case And(p, q):
+            return z3.And(_z3_formula(p, env), _z3_formula(q, env))
+        case Or(p, q):
+            return z3.Or(_z3_formula(p, env), _z3_formula(q, env))
+        case Imply(p, q):
+            return z3.Implies(_z3_formula(p, env), _z3_formula(q, env))
+    raise Unknown(f"domain {f!r}")
+
+
+def domain_holds_throughout(ode: ODE, sol: dict, duration: Fraction) -> bool:
+    """Does the domain hold at every time in [0, duration]?  A univariate polynomial question,
+    which z3's nlsat decides exactly; anything but ``unsat`` counts as no."""
+    if isinstance(ode.domain, TrueF):
+        return True
+    zt = z3.Real("t")
+    env = {}
+    for n, p in sol.items():
+        poly = sympy.Poly(p, T)
+        term = z3.RealVal(0)
+        for (k,), c in poly.terms():
+            term = term + z3.RealVal(str(c)) * zt ** k
+        env[n] = term
+    solver = z3.Solver()
+    solver.set("timeout", 5000)
+    solver.add(zt >= 0, zt <= z3.RealVal(str(duration)), z3.Not(_z3_formula(ode.domain, env)))
+    return solver.check() == z3.unsat
+
+
+def run(a, s: dict, r: random.Random) -> dict | None:
+    """One random run of program ``a`` from ``s`` (None: the run is blocked or uncertified)."""
+    match a:
+        case Assign(x, t):
+            return {**s, x: ev(t, s)}
+        case AssignAny(x):
+            return {**s, x: Fraction(r.randint(-8, 8), r.choice([1, 2, 4]))}
+        case Test(q):
+            return s if truth(q, s) else None
+        case Compose(p, q):
+            mid = run(p, s, r)
+            return None if mid is None else run(q, mid, r)
+        case Choice(p, q):
+            return run(p if r.random() < 0.5 else q, s, r)
+        case Loop(body):
+            for _ in range(r.randint(0, 3)):
+                s = run(body, s, r)
+                if s is None:
+                    return None
+            return s
+        case ODE():
+            sol = solution(a, s)
+            duration = Fraction(r.randint(0, 12), r.choice([2, 4, 8]))
+            if not domain_holds_throughout(a, sol, duration):
+                return None
+            end = dict(s)
+            for x, _ in a.equations:
+                val = sympy.Rational(sol[x].subs(T, sympy.Rational(duration.numerator,
+                                                                    duration.denominator)))
+                end[x] = Fraction(int(val.p), int(val.q))
+            return end
+    raise Unknown(f"program {type(a).__name__}")
+
+
+def refuted_at(f, s: dict, r: random.Random, runs: int) -> dict | None:
+    """A run showing ``f`` false at ``s``: the end state (``f`` is ``pre -> [a]...``)."""
+    match f:
+        case Imply(pre, body):
+            return refuted_at(body, s, r, runs) if truth(pre, s) else None
+        case Box(a, post):
+            for _ in range(runs):
+                end = run(a, s, r)
+                if end is None:
+                    continue
+                if isinstance(post, Box):
+                    deeper = refuted_at(post, end, r, 2)
+                    if deeper is not None:
+                        return deeper
+                elif not truth(post, end):
+                    return end
+            return None
+    return None if truth(f, s) else s
+
+
+def search_counterexample(f, r: random.Random, states: int = 60, runs: int = 6):
+    for _ in range(states):
+        # small integers half of the time, so that equations in pre are met now and then
+        s = {n: Fraction(r.randint(-2, 2)) if r.random() < 0.5 else
+             Fraction(r.randint(-6, 6), r.choice([1, 2, 3])) for n in VARS}
+        try:
+            end = refuted_at(f, s, r, runs)
+        except Unknown:
+            return None
+        if end is not None:
+            return s, end
+    return None
+
+
+# ───────────────────────────── the campaign ─────────────────────────────
+
+def archive_text(f) -> str:
+    decls = " ".join(f"Real {n};" for n in VARS)
+    return (f'ArchiveEntry "fuzz"\nProgramVariables {decls} End.\n'
+            f"Problem\n  {pretty(f)}\nEnd.\nEnd.\n")
+
+
+def check_one(f, r: random.Random, timeout: float = 2.0) -> dict:
+    """Verify ``f`` through the reader and the pipeline; attack what it says."""
+    from dl.verify import verify_entry
+    text = archive_text(f)
+    entry = parse_archive(text, "<fuzz>").entries[0]
+    out = {"formula": pretty(f), "status": None, "hole": None}
+    if entry.expanded_problem() != f:
+        out["hole"] = f"the reader reads {pretty(entry.expanded_problem())} back"
+        return out
+    res = verify_entry(entry, timeout=timeout)
+    out["status"] = res.status
+    if res.status == "proved":
+        cx = search_counterexample(f, r)
+        if cx is not None:
+            start, end = cx
+            out["hole"] = (f"proved, but from {_show(start)} a run ends in {_show(end)} "
+                           f"where the postcondition is false")
+    elif res.status == "refuted":
+        failing = [o for o in res.obligations if o.counterexample]
+        if not failing:
+            out["hole"] = "refuted without a counterexample"
+        else:
+            env = {k: Fraction(v) for k, v in failing[0].counterexample.items()}
+            env = {n: env.get(n, Fraction(0)) for n in VARS} | env
+            try:
+                if refuted_at(f, env, r, 1) is None:
+                    out["hole"] = f"refuted, but the statement holds at {_show(env)}"
+            except Unknown:
+                pass
+    return out
+
+
+def _show(s: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in sorted(s.items()))
+
+
+def campaign(count: int, seed: int, timeout: float = 2.0, verbose: bool = False):
+    gen_rng, sem_rng = random.Random(seed), random.Random(seed + 1)
+    gen = Gen(gen_rng)
+    stats: dict[str, int] = {}
+    holes = []
+    for i in range(count):
+        f = gen.statement()
+        out = check_one(f, sem_rng, timeout)
+        stats[out["status"]] = stats.get(out["status"], 0) + 1
+        if out["hole"]:
+            holes.append(out)
+            print(f"HOLE #{i}: {out['formula']}\n    {out['hole']}", flush=True)
+        elif verbose:
+            print(f"#{i} {out['status']}: {out['formula']}", flush=True)
+    return stats, holes
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--count", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--timeout", type=float, default=2.0)
+    ap.add_argument("-v", "--verbose", action="store_true")
+    args = ap.parse_args(argv)
+    cpu0 = time.process_time()
+    stats, holes = campaign(args.count, args.seed, args.timeout, args.verbose)
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    print(f"{args.count} statements, seed {args.seed}: {stats}; holes: {len(holes)}; "
+          f"CPU {time.process_time() - cpu0:.1f} s (max RSS {ru.ru_maxrss // 1024} MB); "
+          f"load {os.getloadavg()}")
+    return 1 if holes else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
