@@ -28,7 +28,7 @@ from dl.parse.archive import (
 )
 from dl.parse.errors import DefinitionError, ParseError
 from dl.parse.lexer import (
-    EOF, ERR, IDENT, OP, STR, Lexer, Token, TokenStream, is_fatal,
+    EOF, ERR, IDENT, NUM, OP, STR, Lexer, Token, TokenStream, is_fatal,
 )
 from dl.parse.parser import ExprParser, Scope
 from dl.syntax import TRUE, SyntaxInvariantError
@@ -110,6 +110,12 @@ class _Reader:
 
     def optional_dot(self) -> None:
         if self.p.at("."):
+            dot, nxt = self.peek(), self.peek(1)
+            if nxt.kind == NUM and nxt.offset == dot.end:
+                # `Problem .5 = 5` must not read as the legacy `Problem.` and then `5 = 5`
+                raise self.error(dot, f"'.{nxt.value}' is not a number: write 0.{nxt.value} "
+                                      "(a '.' right after a block keyword is the legacy "
+                                      "block marker)")
             self.advance()
 
     def string(self, what: str) -> Token:
