@@ -402,6 +402,83 @@ def check_one(f, r: random.Random, timeout: float = 2.0) -> dict:
     return out
 
 
+# Kernel rules with adversarial arguments: (rule, argument makers) — the arguments come from the
+# same random generator, so side conditions (fresh names, constant context, linear ghosts,
+# continuous cofactors, instantiation capture) are attacked with arbitrary terms and formulas.
+def _rule_moves(gen: Gen):
+    pos = lambda s: [i + 1 for i in range(len(s.succ))] + [-(i + 1) for i in range(len(s.ante))]
+    r = gen.r
+    return [
+        ("cut", lambda s: [(gen.formula(1),)]),
+        ("ghost", lambda s: [(r.choice(VARS + ("z", "x_0")), gen.term(1))]),
+        ("hide", lambda s: [(p,) for p in pos(s)]),
+        ("loop", lambda s: [(p, gen.formula(1)) for p in pos(s)]),
+        ("dC", lambda s: [(p, gen.atom()) for p in pos(s)]),
+        ("dG", lambda s: [(p, r.choice(VARS + ("z",)), gen.term(1), gen.term(1)) for p in pos(s)]),
+        ("dbx", lambda s: [(p, gen.term(1)) for p in pos(s)]),
+        ("monotone", lambda s: [(p, gen.formula(1)) for p in pos(s)]),
+        ("allL", lambda s: [(p, gen.term(1)) for p in pos(s)]),
+        ("existsR", lambda s: [(p, gen.term(1)) for p in pos(s)]),
+        ("existsR_assign", lambda s: [(p, gen.term(1)) for p in pos(s)]),
+    ] + 4 * [(name, lambda s: [(p,) for p in pos(s)]) for name in (
+        "implyR", "andL", "andR", "orL", "orR", "notL", "notR", "implyL", "allR", "existsL",
+        "assignb", "assignb_eq", "randomb", "testb", "composeb", "choiceb", "box_and",
+        "box_forall", "box_implies_constant", "vacuous", "godel", "dW", "dI", "barrier")]
+
+
+def kernel_attack(f, gen: Gen, timeout: float = 2.0, moves: int | None = None):
+    """Random kernel rule applications with random arguments, then ``auto`` on what is left;
+    the verdict step decides.  Returns (status, rules applied)."""
+    from dl.pipeline.verdict import verdict
+    from dl.tactics.auto import auto
+    from dl.tactics.core import ProofSession, TacticFailed
+    session = ProofSession(f, timeout=timeout)
+    applied = []
+    table = _rule_moves(gen)
+    moves = gen.r.randint(1, 4) if moves is None else moves
+    for _ in range(moves):
+        goals = session.goals()
+        if not goals:
+            break
+        g = gen.r.choice(goals)
+        for _attempt in range(20):          # a few tries for a rule that applies here
+            name, make = gen.r.choice(table)
+            options = make(session.sequent(g))
+            if not options:
+                continue
+            args = gen.r.choice(options)
+            try:
+                session.apply(g, name, *args)
+            except TacticFailed:
+                continue
+            applied.append(f"{name}({', '.join(str(a) for a in args)})")
+            break
+    try:
+        auto(session)
+    except TacticFailed:
+        return "error", applied
+    return verdict("fuzz", f, session, 0.0, "kernel fuzz").status, applied
+
+
+def kernel_campaign(count: int, seed: int, timeout: float = 2.0, verbose: bool = False):
+    gen, sem_rng = Gen(random.Random(seed)), random.Random(seed + 1)
+    stats: dict[str, int] = {}
+    holes = []
+    for i in range(count):
+        f = gen.statement()
+        status, applied = kernel_attack(f, gen, timeout)
+        stats[status] = stats.get(status, 0) + 1
+        if status == "proved":
+            cx = search_counterexample(f, sem_rng)
+            if cx is not None:
+                holes.append({"formula": pretty(f), "hole": f"proved by {applied} + auto, but "
+                              f"from {_show(cx[0])} a run ends in {_show(cx[1])}"})
+                print(f"HOLE #{i}: {holes[-1]['formula']}\n    {holes[-1]['hole']}", flush=True)
+        if verbose:
+            print(f"#{i} {status}: {pretty(f)}  after {applied}", flush=True)
+    return stats, holes
+
+
 def _show(s: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in sorted(s.items()))
 
@@ -429,9 +506,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=2.0)
     ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--kernel", action="store_true",
+                    help="apply random kernel rules with random arguments before auto")
     args = ap.parse_args(argv)
     cpu0 = time.process_time()
-    stats, holes = campaign(args.count, args.seed, args.timeout, args.verbose)
+    run_campaign = kernel_campaign if args.kernel else campaign
+    stats, holes = run_campaign(args.count, args.seed, args.timeout, args.verbose)
     ru = resource.getrusage(resource.RUSAGE_SELF)
     print(f"{args.count} statements, seed {args.seed}: {stats}; holes: {len(holes)}; "
           f"CPU {time.process_time() - cpu0:.1f} s (max RSS {ru.ru_maxrss // 1024} MB); "

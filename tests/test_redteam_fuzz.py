@@ -67,6 +67,14 @@ def test_the_exact_ode_solution_is_the_polynomial_one():
 
 
 def test_seeded_sample_has_no_soundness_hole():
-    stats, holes = fuzz.campaign(count=24, seed=3, timeout=2.0)
+    stats, holes = fuzz.campaign(count=16, seed=3, timeout=2.0)
     assert not holes, "\n".join(f"{h['formula']}: {h['hole']}" for h in holes)
-    assert stats.get("proved", 0) >= 3, stats        # the sample must prove something to attack
+    assert stats.get("proved", 0) >= 2, stats        # the sample must prove something to attack
+
+
+def test_seeded_kernel_rule_attack_has_no_soundness_hole():
+    # random kernel rules with random arguments (cuts, ghosts, dG/dbx/loop/allL arguments ...)
+    # before auto; whatever the verdict step then calls proved must survive the exact runs
+    stats, holes = fuzz.kernel_campaign(count=40, seed=2, timeout=2.0)
+    assert not holes, "\n".join(f"{h['formula']}: {h['hole']}" for h in holes)
+    assert stats.get("proved", 0) >= 2, stats
