@@ -370,7 +370,19 @@ def archive_text(f) -> str:
             f"Problem\n  {pretty(f)}\nEnd.\nEnd.\n")
 
 
-def check_one(f, r: random.Random, timeout: float = 2.0) -> dict:
+def _certified_refutation(f, seed: int) -> str | None:
+    from dl.sim.certify import certified_falsify
+    from dl.sim.simulate import Unsupported as SimUnsupported
+    try:
+        outcome = certified_falsify(f, runs=6, steps=6, seed=seed)
+    except (SimUnsupported, ValueError, ArithmeticError):
+        return None
+    if outcome.certified:
+        return f"proved, and --falsify certifies a violating run: {outcome.message}"
+    return None
+
+
+def check_one(f, r: random.Random, timeout: float = 2.0, falsify: bool = False) -> dict:
     """Verify ``f`` through the reader and the pipeline; attack what it says."""
     from dl.verify import verify_entry
     text = archive_text(f)
@@ -387,6 +399,9 @@ def check_one(f, r: random.Random, timeout: float = 2.0) -> dict:
             start, end = cx
             out["hole"] = (f"proved, but from {_show(start)} a run ends in {_show(end)} "
                            f"where the postcondition is false")
+        elif falsify:
+            # the prover and the certified falsifier must never both be right
+            out["hole"] = _certified_refutation(f, r.randrange(1000))
     elif res.status == "refuted":
         failing = [o for o in res.obligations if o.counterexample]
         if not failing:
@@ -483,14 +498,15 @@ def _show(s: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in sorted(s.items()))
 
 
-def campaign(count: int, seed: int, timeout: float = 2.0, verbose: bool = False):
+def campaign(count: int, seed: int, timeout: float = 2.0, verbose: bool = False,
+             falsify: bool = False):
     gen_rng, sem_rng = random.Random(seed), random.Random(seed + 1)
     gen = Gen(gen_rng)
     stats: dict[str, int] = {}
     holes = []
     for i in range(count):
         f = gen.statement()
-        out = check_one(f, sem_rng, timeout)
+        out = check_one(f, sem_rng, timeout, falsify)
         stats[out["status"]] = stats.get(out["status"], 0) + 1
         if out["hole"]:
             holes.append(out)
@@ -506,12 +522,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=2.0)
     ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--falsify", action="store_true",
+                    help="also run the certified falsifier on every proved statement")
     ap.add_argument("--kernel", action="store_true",
                     help="apply random kernel rules with random arguments before auto")
     args = ap.parse_args(argv)
     cpu0 = time.process_time()
-    run_campaign = kernel_campaign if args.kernel else campaign
-    stats, holes = run_campaign(args.count, args.seed, args.timeout, args.verbose)
+    if args.kernel:
+        stats, holes = kernel_campaign(args.count, args.seed, args.timeout, args.verbose)
+    else:
+        stats, holes = campaign(args.count, args.seed, args.timeout, args.verbose, args.falsify)
     ru = resource.getrusage(resource.RUSAGE_SELF)
     print(f"{args.count} statements, seed {args.seed}: {stats}; holes: {len(holes)}; "
           f"CPU {time.process_time() - cpu0:.1f} s (max RSS {ru.ru_maxrss // 1024} MB); "
