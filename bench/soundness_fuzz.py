@@ -140,6 +140,12 @@ class Gen:
         else:
             self.pre = None
         prog = self.program(2)
+        if r.random() < 0.25:
+            # the shape of the paper's models: {ctrl; plant}* with an invariant hint
+            ctrl = Choice(Compose(Test(self.atom()), Assign(r.choice(VARS), self.term(1))),
+                          Assign(r.choice(VARS), self.term(1)))
+            hints = tuple(h for h in (self.pre, self.atom()) if h is not None)
+            prog = Loop(Compose(ctrl, self.ode()), hints[: r.randint(0, 2)])
         if r.random() < 0.15:
             return Imply(pre, Box(prog, Box(self.program(1), post)))
         return Imply(pre, Box(prog, post))
