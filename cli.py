@@ -212,15 +212,16 @@ def cmd_verify(args) -> int:
             return EXIT_USAGE
     try:
         items, errors = gate.plan(targets)
+        if args.entry:      # before sharding, so every shard's plan record names one plan
+            items = [it for it in items if it.entry in args.entry]
+            if not items and not errors:
+                print(f"dl verify: no entry named {args.entry[0]!r}", file=sys.stderr)
+                return EXIT_USAGE
+        plan = gate.plan_record(items, args.shard)
         items = gate.shard(items, args.shard)
     except ValueError as exc:
         print(f"dl verify: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    if args.entry:
-        items = [it for it in items if it.entry in args.entry]
-        if not items and not errors:
-            print(f"dl verify: no entry named {args.entry[0]!r}", file=sys.stderr)
-            return EXIT_USAGE
 
     to_stdout = args.json == "-"
     progress = (lambda label: print(f"    … {label}", file=sys.stderr, flush=True)) \
@@ -245,7 +246,8 @@ def cmd_verify(args) -> int:
             print(render_file(r, outline=not args.quiet))
             print()
     if args.json:
-        text = to_json(results, several=len(results) != 1 or args.all or bool(args.changed))
+        text = to_json(results, several=len(results) != 1 or args.all or bool(args.changed),
+                       plan=plan)
         if to_stdout:
             print(text)
         else:
@@ -306,13 +308,14 @@ def cmd_report(args) -> int:
             return EXIT_USAGE
     try:
         results = gate.merge(docs)
+        plan = gate.merged_plan(docs)
     except (KeyError, TypeError, AttributeError) as exc:
         print(f"dl report merge: not a dl verify JSON report ({exc})", file=sys.stderr)
         return EXIT_USAGE
     except ValueError as exc:
         print(f"dl report merge: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    text = json.dumps(gate.to_json_doc(results), indent=2)
+    text = json.dumps(gate.to_json_doc(results, plan), indent=2)
     if args.output:
         with open(args.output, "w", encoding="utf-8") as fh:
             fh.write(text + "\n")

@@ -5,6 +5,7 @@ different processes, and the report keeps the input order.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 from concurrent.futures import ProcessPoolExecutor
@@ -61,6 +62,18 @@ def shard(items: list[WorkItem], spec: str | None) -> list[WorkItem]:
         return items
     k, n = parse_shard(spec)
     return [it for it in items if it.index % n == k - 1]
+
+
+def plan_record(items: list[WorkItem], spec: str | None) -> dict:
+    """What a report says about the plan it is part of (``"plan"`` in the JSON): the shard
+    ``[K, N]``, the number of work items in the whole plan, and a digest of their (file,
+    position) list.  Every shard of one plan carries the same count and digest, so ``dl report
+    merge`` can tell a complete set of shards from one with a shard missing."""
+    k, n = parse_shard(spec) if spec else (1, 1)
+    digest = hashlib.sha256()
+    for it in items:
+        digest.update(f"{it.model}\0{it.position}\n".encode("utf-8"))
+    return {"shard": [k, n], "entries": len(items), "digest": digest.hexdigest()}
 
 
 def parse_shard(spec: str) -> tuple[int, int]:
@@ -230,7 +243,10 @@ def merge(docs: list[dict]) -> list[FileResult]:
     """Merge shard reports: entries of the same file are joined by position (``index``), so
     two entries of one name both stay; files keep the order in which they first appear and
     entries their order in the file.  Two reports that disagree about one position (another
-    problem, or another status) are an error, not a silent choice."""
+    problem, or another status) are an error, not a silent choice.  So is a set of reports
+    that does not cover its plan: every report must carry its ``plan`` record, all from one
+    plan, every shard ``1..N`` present, and the merged entries exactly as many as planned — a
+    CI job whose shard crashed must not merge into a green report."""
     merged: dict[str, FileResult] = {}
     for doc in docs:
         for fr in results_from_json(doc):
@@ -247,12 +263,43 @@ def merge(docs: list[dict]) -> list[FileResult]:
                     raise ValueError(f"{fr.file}: the reports disagree about entry {e.index} "
                                      f"({before.name!r}: {before.status} vs {e.status})")
             into.entries.sort(key=lambda e: e.index)
-    return list(merged.values())
+    results = list(merged.values())
+    planned = merged_plan(docs)
+    found = sum(len(r.entries) for r in results)
+    if found != planned["entries"]:
+        raise ValueError(f"the reports hold {found} entries but their plan has "
+                         f"{planned['entries']}: an entry is missing or was never planned")
+    return results
 
 
-def to_json_doc(results: list[FileResult]) -> dict:
+def merged_plan(docs: list[dict]) -> dict:
+    """The plan record of the merged report, after checking that the reports are the shards
+    of one plan and that none is missing (see :func:`merge`)."""
+    plans = [doc.get("plan") for doc in docs]
+    if any(not isinstance(p, dict) for p in plans):
+        raise ValueError("a report has no plan record (written by an older dl verify?): "
+                         "cannot tell whether a shard is missing; re-run it")
+    try:
+        kinds = {(p["shard"][1], p["entries"], p["digest"]) for p in plans}
+        given = {int(p["shard"][0]) for p in plans}
+    except (KeyError, IndexError, TypeError, ValueError):
+        raise ValueError("a report's plan record is malformed") from None
+    if len(kinds) != 1:
+        raise ValueError("the reports come from different plans (other targets, entries or "
+                         "number of shards): they are not shards of one run")
+    n, entries, digest = kinds.pop()
+    missing = sorted(set(range(1, n + 1)) - given)
+    if missing:
+        raise ValueError(f"shard {', '.join(f'{k}/{n}' for k in missing)} missing: the merged "
+                         f"report would not cover the plan")
+    if not given <= set(range(1, n + 1)):
+        raise ValueError(f"a shard number outside 1..{n}")
+    return {"shard": [1, 1], "entries": entries, "digest": digest}
+
+
+def to_json_doc(results: list[FileResult], plan: dict | None = None) -> dict:
     from dl.report.text import to_json_doc
-    return to_json_doc(results, several=True)
+    return to_json_doc(results, several=True, plan=plan)
 
 
 # ───────────────────────────── --changed ─────────────────────────────
@@ -313,4 +360,5 @@ def default_cache_dir() -> str:
 
 
 __all__ = ["WorkItem", "plan", "shard", "run", "junit", "merge", "results_from_json",
-           "changed_targets", "to_json_doc", "default_cache_dir", "parse_shard"]
+           "changed_targets", "to_json_doc", "default_cache_dir", "parse_shard",
+           "plan_record", "merged_plan"]

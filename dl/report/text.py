@@ -55,16 +55,21 @@ def summary(results: list[FileResult]) -> str:
             f"file(s): {', '.join(parts) or 'nothing to do'} ({total:.2f} s)")
 
 
-def to_json_doc(results: list[FileResult], several: bool = True) -> dict:
+def to_json_doc(results: list[FileResult], several: bool = True, plan: dict | None = None) -> dict:
     """The --json report (schema: dl/report/schema/report-v1.json): ``{"schema_version", "files"}``,
-    or for a single file ``{"schema_version", "file", "entries"[, "error"]}``."""
+    or for a single file ``{"schema_version", "file", "entries"[, "error"]}``; with ``plan``
+    (what :func:`dl.gate.plan_record` says about the whole plan and this shard of it) also
+    ``"plan"``, so that ``dl report merge`` can tell when a shard is missing."""
+    head = {"schema_version": SCHEMA_VERSION}
+    if plan is not None:
+        head["plan"] = plan
     if several:
-        return {"schema_version": SCHEMA_VERSION, "files": [r.as_json() for r in results]}
-    return {"schema_version": SCHEMA_VERSION, **results[0].as_json()}
+        return {**head, "files": [r.as_json() for r in results]}
+    return {**head, **results[0].as_json()}
 
 
-def to_json(results: list[FileResult], several: bool) -> str:
-    return json.dumps(to_json_doc(results, several), indent=2)
+def to_json(results: list[FileResult], several: bool, plan: dict | None = None) -> str:
+    return json.dumps(to_json_doc(results, several, plan), indent=2)
 
 
 SCHEMA_FILE = f"report-v{SCHEMA_VERSION}.json"
