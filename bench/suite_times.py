@@ -1,0 +1,143 @@
+"""Where the test suite spends its time: per file and per test, wall and CPU seconds.
+
+Run it (it runs pytest itself, with the arguments you give, default ``-q -n 2``)::
+
+    .venv/bin/python bench/suite_times.py                     # the default run, 2 workers
+    .venv/bin/python bench/suite_times.py -m slow -n 2        # the slow campaign
+    .venv/bin/python bench/suite_times.py tests/test_cli.py   # one file
+
+It is also the pytest plugin that measures (``-p bench.suite_times``): around every phase of
+every test (setup, call, teardown) it reads the worker's CPU time (``time.process_time``) and
+the CPU time of the subprocesses the test waited for (``getrusage(RUSAGE_CHILDREN)``), and
+attaches them to the test's report; the controller sums them per file and per worker.  A
+module- or session-scoped fixture is counted in the setup of the first test that uses it.
+
+Wall times on a shared machine are noisy: every figure is printed with ``os.getloadavg()``,
+and CPU seconds are the figure to compare between runs.  Nothing here is a test verdict.
+"""
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_OUT = "DL_SUITE_TIMES"          # where the controller writes its JSON summary
+
+
+def _cpu() -> tuple[float, float]:
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time(), children.ru_utime + children.ru_stime
+
+
+@pytest.hookimpl(hookwrapper=True)
+def _measure(item):
+    own, kids = _cpu()
+    yield
+    own2, kids2 = _cpu()
+    item.user_properties.append(("cpu", own2 - own))
+    item.user_properties.append(("cpu_children", kids2 - kids))
+
+
+pytest_runtest_setup = _measure
+pytest_runtest_call = _measure
+pytest_runtest_teardown = _measure
+
+
+class _Collector:
+    def __init__(self):
+        self.tests: dict[str, dict] = defaultdict(lambda: {"wall": 0.0, "cpu": 0.0,
+                                                           "cpu_children": 0.0, "worker": "",
+                                                           "outcome": "passed"})
+        self.start = time.perf_counter()
+
+    @pytest.hookimpl
+    def pytest_runtest_logreport(self, report):
+        rec = self.tests[report.nodeid]
+        rec["wall"] += report.duration
+        # user_properties accumulate over the phases: take the last pair of each phase
+        props = [p for p in report.user_properties if p[0] in ("cpu", "cpu_children")]
+        if props:
+            last = dict(props[-2:])
+            rec["cpu"] += last.get("cpu", 0.0)
+            rec["cpu_children"] += last.get("cpu_children", 0.0)
+        node = getattr(report, "node", None)
+        rec["worker"] = getattr(getattr(node, "gateway", None), "id", "") or "main"
+        if report.outcome != "passed" and rec["outcome"] == "passed":
+            rec["outcome"] = report.outcome
+
+    @pytest.hookimpl
+    def pytest_sessionfinish(self, session):
+        out = os.environ.get(_OUT)
+        if out:
+            Path(out).write_text(json.dumps({"wall": time.perf_counter() - self.start,
+                                             "load": os.getloadavg(),
+                                             "tests": self.tests}, indent=1))
+
+
+def pytest_configure(config):
+    # only the controller (or a run without xdist) collects; workers only measure
+    if not hasattr(config, "workerinput"):
+        config.pluginmanager.register(_Collector(), "suite_times_collector")
+
+
+def summarise(doc: dict, top: int = 25) -> str:
+    tests = doc["tests"]
+    files: dict[str, dict] = defaultdict(lambda: {"n": 0, "wall": 0.0, "cpu": 0.0, "kids": 0.0})
+    workers: dict[str, float] = defaultdict(float)
+    for nodeid, rec in tests.items():
+        f = files[nodeid.split("::")[0]]
+        f["n"] += 1
+        f["wall"] += rec["wall"]
+        f["cpu"] += rec["cpu"]
+        f["kids"] += rec["cpu_children"]
+        workers[rec["worker"]] += rec["wall"]
+    lines = [f"run: {doc['wall']:.1f} s wall, {len(tests)} tests, "
+             f"load average at the end {tuple(round(x, 2) for x in doc['load'])}",
+             "per worker (sum of test wall times): "
+             + ", ".join(f"{w} {s:.1f} s" for w, s in sorted(workers.items())),
+             "", f"{'file':48} {'tests':>5} {'wall s':>8} {'cpu s':>8} {'child cpu s':>11}"]
+    for name, f in sorted(files.items(), key=lambda kv: -kv[1]["wall"]):
+        lines.append(f"{name:48} {f['n']:5d} {f['wall']:8.1f} {f['cpu']:8.1f} {f['kids']:11.1f}")
+    total_cpu = sum(f["cpu"] + f["kids"] for f in files.values())
+    lines += [f"{'total':48} {len(tests):5d} {sum(f['wall'] for f in files.values()):8.1f} "
+              f"{sum(f['cpu'] for f in files.values()):8.1f} "
+              f"{sum(f['kids'] for f in files.values()):11.1f}",
+              f"CPU seconds in all (tests + their subprocesses): {total_cpu:.1f}",
+              "", f"the {top} longest tests (wall s, cpu s incl. children):"]
+    for nodeid, rec in sorted(tests.items(), key=lambda kv: -kv[1]["wall"])[:top]:
+        lines.append(f"  {rec['wall']:7.1f} {rec['cpu'] + rec['cpu_children']:7.1f}  "
+                     f"{rec['worker']:4} {nodeid}")
+    failed = [n for n, r in tests.items() if r["outcome"] == "failed"]
+    if failed:
+        lines += ["", f"{len(failed)} FAILED:"] + [f"  {n}" for n in failed]
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> int:
+    import tempfile
+    args = argv or ["-q", "-n", "2"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "times.json"
+        env = dict(os.environ, **{_OUT: str(out)})
+        print(f"load average before: {os.getloadavg()}", flush=True)
+        start = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "pytest", "-p", "bench.suite_times",
+                               "-p", "no:cacheprovider", *args], cwd=ROOT, env=env)
+        wall = time.perf_counter() - start
+        print(f"\npytest exit status {proc.returncode}, {wall:.1f} s wall "
+              f"(load average after: {os.getloadavg()})\n")
+        if out.exists():
+            print(summarise(json.loads(out.read_text())))
+    return proc.returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
