@@ -47,3 +47,48 @@ def _every_report_is_valid(monkeypatch):
     def checked(*args, **kw):
         return validate_report(made(*args, **kw))
     monkeypatch.setattr(text, "to_json_doc", checked)
+
+
+# ── one proof per model per test process ──
+#
+# Several test files read the verdict of the same expensive proof (the complete 2D models take
+# half a minute each): the pinned statuses (test_statuses.py) and the model's own test file.
+# ``verified`` runs ``verify_file`` once per process for each (file, proof script, timeout,
+# entries) and hands every caller its own copy of the result's mutable records (the file
+# result, its entry results and their obligation records), so one test cannot change what
+# another reads; the proof objects inside (sessions, Provables) are shared, and only read.
+# Under xdist, the tests that share a proof must run in one worker: give them the same
+# ``pytest.mark.xdist_group`` (the suite runs with ``--dist loadgroup``, see pyproject.toml).
+
+_VERIFIED: dict = {}
+
+
+def verified(path, proof=None, *, timeout=None, entry_names=None):
+    """``verify_file(path, entry_names, load_proof_module(proof), timeout=timeout)``, computed
+    once per test process; a fresh copy of its records for every call."""
+    from dl.arith.z3bridge import DEFAULT_TIMEOUT
+    from dl.verify import load_proof_module, verify_file
+    timeout = DEFAULT_TIMEOUT if timeout is None else float(timeout)
+    key = (str(Path(path).resolve()), str(Path(proof).resolve()) if proof else None, timeout,
+           tuple(entry_names) if entry_names is not None else None)
+    if key not in _VERIFIED:
+        module = load_proof_module(proof) if proof else None
+        _VERIFIED[key] = verify_file(path, entry_names, module, timeout=timeout)
+    return _copy_result(_VERIFIED[key])
+
+
+def _copy_result(result):
+    import dataclasses
+    return dataclasses.replace(result, entries=[
+        dataclasses.replace(e, obligations=[
+            dataclasses.replace(o, counterexample=dict(o.counterexample)) for o in e.obligations])
+        for e in result.entries])
+
+
+def shares_proof(path) -> pytest.MarkDecorator:
+    """The xdist group of the tests that read ``verified(path, ...)``: one worker runs them."""
+    try:
+        name = Path(path).resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        name = str(path)
+    return pytest.mark.xdist_group("proof:" + name)

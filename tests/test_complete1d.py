@@ -41,6 +41,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.arith.exact import eval_formula
 from dl.parse import parse_archive
 from dl.syntax import Imply
@@ -95,8 +96,11 @@ def source() -> str:
     return MODEL.read_text(encoding="utf-8")
 
 
+# the proof is computed once and shared with its pinned status (test_statuses.py)
+# (with the default budget: a 5 s timeout gives the same z3 resource limit, z3bridge.budget)
+@shares_proof(NECESSARY)
 def test_necessary_condition_is_proved():
-    result = verify_file(NECESSARY, timeout=TIMEOUT)
+    result = verified(NECESSARY)
     assert [e.status for e in result.entries] == ["proved", "proved"], \
         [(e.name, e.message) for e in result.entries]
 
@@ -161,8 +165,10 @@ def test_twice_the_necessary_window_is_not_provable(tmp_path):
     assert "counterexample" in entry.obligations[0].reason
 
 
-def test_controller_model_is_proved(proof_module):
-    result = verify_file(MODEL, proof_module=proof_module, timeout=TIMEOUT)
+# the proof is computed once and shared with its pinned status (test_statuses.py)
+@shares_proof(MODEL)
+def test_controller_model_is_proved():
+    result = verified(MODEL, PROOF)
     (entry,) = result.entries
     assert entry.status == "proved", entry.message
     assert all(o.status == "proved" for o in entry.obligations)

@@ -88,7 +88,9 @@ def blocks() -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def result():
-    return verify_file(MODEL, timeout=TIMEOUT)
+    """The lemma entries only: auto proves them in seconds.  The safety entry (false) is
+    explored by auto for minutes before it gives up: see test_safety_is_not_proved."""
+    return verify_file(MODEL, entry_names=LEMMAS, timeout=TIMEOUT)
 
 
 # ── 1D without a speed cap ──
@@ -116,12 +118,18 @@ def test_uncapped_1d_is_falsified_by_the_adversary(name):
 
 def test_lemmas_are_proved(result):
     status = {e.name: e.status for e in result.entries}
+    assert sorted(status) == sorted(LEMMAS)
     for name in LEMMAS:
         assert status[name] == "proved", (name, status[name])
 
 
-def test_safety_is_not_proved(result):
-    (entry,) = [e for e in result.entries if e.name == SAFETY]
+# a long campaign (-m slow, about 3 minutes), like the file's pinned statuses (models/open/ in
+# test_statuses.py); the default run certifies that the entry is false
+# (test_safety_is_refuted_by_a_certified_run)
+@pytest.mark.slow
+def test_safety_is_not_proved():
+    (entry,) = verify_file(MODEL, entry_names=[SAFETY], timeout=TIMEOUT).entries
+    assert entry.name == SAFETY
     assert entry.status != "proved"
     assert any(o.status != "proved" for o in entry.obligations)
 

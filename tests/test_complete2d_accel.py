@@ -37,6 +37,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.arith.exact import eval_formula
 from dl.parse import parse_archive
 from dl.sim.simulate import simulate
@@ -89,8 +90,10 @@ def _verify(path: Path, proof_module):
     return entry
 
 
-def test_model_is_proved(proof_module):
-    entry = _verify(MODEL, proof_module)
+# the proof is computed once and shared with its pinned status (test_statuses.py)
+@shares_proof(MODEL)
+def test_model_is_proved():
+    (entry,) = verified(MODEL, PROOF, timeout=TIMEOUT).entries
     assert entry.status == "proved", entry.message
     assert all(o.status == "proved" for o in entry.obligations)
     assert len(entry.obligations) >= 250

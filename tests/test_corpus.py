@@ -1,11 +1,17 @@
 """The textbook corpora: every valid statement is proved from its annotations; no false
-statement is proved, and each one fails at an obligation that says why."""
+statement is proved, and each one fails at an obligation that says why.
+
+Each file is verified once per test process with the default budget (``conftest.verified``),
+shared with its pinned status in test_statuses.py (the same worker runs both).  For a false
+statement the default budget is the one it always had (a 5 s timeout and the default 10 s
+give the same z3 resource limit, ``z3bridge.budget``); for a valid one it is half the 20 s
+budget it had, so "proved" here is the stronger claim."""
 import re
 from pathlib import Path
 
 import pytest
 
-from dl.verify import verify_file
+from conftest import shares_proof, verified
 
 CORPUS = Path(__file__).resolve().parent / "corpus"
 VALID = sorted((CORPUS / "valid").glob("*.kyx"))
@@ -16,9 +22,10 @@ def test_corpora_are_big_enough():
     assert len(VALID) >= 30 and len(FALSE) >= 30
 
 
-@pytest.mark.parametrize("path", VALID, ids=[p.stem for p in VALID])
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.stem, marks=shares_proof(p))
+                                  for p in VALID])
 def test_valid_statement_is_proved(path):
-    result = verify_file(path, timeout=20)
+    result = verified(path)
     assert not result.error, result.error
     assert result.entries
     for e in result.entries:
@@ -26,9 +33,10 @@ def test_valid_statement_is_proved(path):
         assert all(o.status == "proved" for o in e.obligations)
 
 
-@pytest.mark.parametrize("path", FALSE, ids=[p.stem for p in FALSE])
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.stem, marks=shares_proof(p))
+                                  for p in FALSE])
 def test_false_statement_is_never_proved(path):
-    result = verify_file(path, timeout=5)
+    result = verified(path)
     assert not result.error, result.error
     assert result.entries
     for e in result.entries:

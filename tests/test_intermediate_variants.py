@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.parse import parse_archive
 from dl.sim.simulate import Trace, replay_trace, simulate
 from dl.verify import load_proof_module, verify_file
@@ -58,8 +59,12 @@ def _check(result, status, where):
 
 # ───────────────────────── (b) separate time triggers ─────────────────────────
 
+# the proved models are computed once and shared with their pinned statuses
+# (test_statuses.py), with the default budget: TIMEOUT = 2 gives the same z3 resource limit
+# (z3bridge.budget), only a shorter wall-clock safety cap
+@shares_proof(TWO)
 def test_two_triggers_is_proved():
-    result = verify_file(TWO, None, load_proof_module(TWO_PROOF), timeout=TIMEOUT)
+    result = verified(TWO, TWO_PROOF)
     (entry,) = result.entries
     assert entry.status == "proved", entry.message
     assert all(o.status == "proved" for o in entry.obligations)
@@ -114,10 +119,19 @@ def test_two_triggers_mutant_fails_where_broken(tmp_path, old, new, status, wher
 
 # ───────────────────────── (a) turn bound, chase behind the heading ─────────────────────────
 
-def test_turn_bound_maximum_distance_is_proved_and_full_model_is_not():
-    result = verify_file(TURN, None, load_proof_module(TURN_PROOF), timeout=TIMEOUT)
+@shares_proof(TURN)
+def test_turn_bound_maximum_distance_is_proved():
+    result = verified(TURN, TURN_PROOF)
     by_name = {e.name: e for e in result.entries}
     assert by_name[MAXONLY].status == "proved", by_name[MAXONLY].message
+
+
+# the full model has no proof script: auto explores it for minutes before it gives up, so this
+# is a long campaign (-m slow), like its pinned status (models/open/ in test_statuses.py);
+# that it is really unsafe is certified (test_certify.py::test_turn_bound_chase_counterexample_
+# is_certified)
+@pytest.mark.slow
+def test_turn_bound_full_model_is_not_proved():
     (full,) = verify_file(TURN_CHASE, None, load_proof_module(TURN_PROOF), timeout=TIMEOUT).entries
     assert full.name == FULL and full.status != "proved"
 
@@ -215,8 +229,10 @@ MAX_MUTANTS = [
                  "error", "fvx = (lx - minfd*ldx - fx)/T is not in the context",
                  id="a-follower-half-speed"),
     # UNSAFE: lv may be negative without bound: the leader backs away arbitrarily fast.
+    # (about 100 s in CI, the other mutants a few seconds: a long campaign, -m slow;
+    # "Step › cut 8" is also where a-speed-bound-doubled fails, in the default run)
     pytest.param("& t<=T & lv>=0 & lv<=", "& t<=T & lv<=", "open", "Step › cut 8",
-                 id="a-domain-drops-lv>=0"),
+                 id="a-domain-drops-lv>=0", marks=pytest.mark.slow),
     # UNSAFE: the heading's ODE is wrong, (ldx,ldy) leaves the unit circle and grows.
     pytest.param("ldx'=-lv*ldy/r", "ldx'=-2*lv*ldy/r", "open", "Step › cut 1",
                  id="a-heading-ode-wrong"),

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.verify import load_proof_module, verify_file
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -77,8 +78,9 @@ MUTANTS = [
     # r=-1/2 (turning right, now allowed to head down); follower at P0=(0,0), fvx=fvy=0.
     # The leader runs a clockwise half circle of radius 1/2 and at t=pi/18 < T is at (0,0),
     # on top of the follower: |l-f| = 0 < minfd.
+    # (about 3 minutes in CI, where the rest of this file takes seconds: a long campaign, -m slow)
     pytest.param("lv<=(maxfd-minfd)/T & ldy>=0}", "lv<=(maxfd-minfd)/T}",
-                 "open", "cut 3", id="domain-drops-ldy>=0"),
+                 "open", "cut 3", id="domain-drops-ldy>=0", marks=pytest.mark.slow),
     # UNSAFE.  T=1, minfd=1, maxfd=2; leader stands still (lv=0) at (0,1), follower at
     # (0,0).  fvy = (1-0)/1 = 1, so at t=1 the follower is at (0,1): |l-f| = 0 < minfd.
     pytest.param("fvy := (ly-minfd-fy)/T", "fvy := (ly-fy)/T",
@@ -155,8 +157,11 @@ def test_mutant_is_not_proved_and_fails_where_broken(tmp_path, source, proof_mod
         assert where in failing[0].label, (failing[0].label, failing[0].reason)
 
 
-def test_unmutated_model_is_proved(proof_module):
-    result = verify_file(MODEL, None, proof_module, timeout=TIMEOUT)
+# the proof is computed once and shared with its pinned status (test_statuses.py)
+# (with the default budget: a 5 s timeout gives the same z3 resource limit, z3bridge.budget)
+@shares_proof(MODEL)
+def test_unmutated_model_is_proved():
+    result = verified(MODEL, PROOF)
     assert not result.error, result.error
     assert result.status == "proved"
     (entry,) = result.entries

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -31,12 +33,15 @@ def archive_files() -> list[Path]:
     return files
 
 
-def statuses_of(path: Path) -> list[dict]:
-    """The pinned record of each entry of ``path``: position, name, status, first failing label."""
-    from dl.verify import load_proof_module, resolve_target, verify_file
-    model, proof = resolve_target(str(path))
-    module = load_proof_module(proof) if proof is not None else None
-    result = verify_file(model, proof_module=module)
+def statuses_of(path: Path, result=None) -> list[dict]:
+    """The pinned record of each entry of ``path``: position, name, status, first failing label.
+    ``result``: the path's ``verify_file`` result with its own proof script (if there is one)
+    and the default timeout, when it was already computed."""
+    if result is None:
+        from dl.verify import load_proof_module, resolve_target, verify_file
+        model, proof = resolve_target(str(path))
+        module = load_proof_module(proof) if proof is not None else None
+        result = verify_file(model, proof_module=module)
     if result.error:
         return [{"error": result.error.replace(str(path), path.name)}]
     out = []
@@ -70,14 +75,18 @@ def _param(path: Path):
     # models/open/ holds large models whose proofs are known not to close; auto explores them
     # for minutes before it gives up, so their pinned verdicts are a long campaign (-m slow)
     slow = path.parent.name == "open"
-    return pytest.param(path, id=_key(path), marks=pytest.mark.slow if slow else ())
+    # the proof is shared (conftest.verified) with the model's own tests, on one xdist worker
+    marks = [shares_proof(path)] + ([pytest.mark.slow] if slow else [])
+    return pytest.param(path, id=_key(path), marks=marks)
 
 
 @pytest.mark.parametrize("path", [_param(p) for p in archive_files()])
 def test_status_unchanged(path):
+    from dl.verify import resolve_target
     want = _golden().get(_key(path))
     assert want is not None, f"{_key(path)} is not in tests/statuses.json"
-    assert statuses_of(path) == want
+    model, proof = resolve_target(str(path))
+    assert statuses_of(path, verified(model, proof)) == want
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.parse import parse_archive
 from dl.sim.simulate import simulate
 from dl.verify import load_proof_module, verify_file
@@ -31,8 +32,10 @@ WEAK = "Follow the leader/Turn bound minr^2 >= maxfd^2-minfd^2, chase behind the
 LAST = "(l-f).h = |r|*|sin| + minfd*cos + (1-s)*((a-minfd)*cos + b*sin) >= minfd"
 
 
+# the proof is computed once and shared with its pinned status (test_statuses.py)
+@shares_proof(MODEL)
 def test_both_turn_bounds_are_proved():
-    result = verify_file(MODEL, None, load_proof_module(PROOF), timeout=TIMEOUT)
+    result = verified(MODEL, PROOF, timeout=TIMEOUT)
     assert not result.error, result.error
     by_name = {e.name: e for e in result.entries}
     assert set(by_name) == {STRONG, WEAK}
