@@ -5,6 +5,8 @@ Run it (it runs pytest itself, with the arguments you give, default ``-q -n 2``)
     .venv/bin/python bench/suite_times.py                     # the default run, 2 workers
     .venv/bin/python bench/suite_times.py -m slow -n 2        # the slow campaign
     .venv/bin/python bench/suite_times.py tests/test_cli.py   # one file
+    DL_SUITE_TIMES_JSON=t.json .venv/bin/python bench/suite_times.py   # also keep every figure
+    .venv/bin/python bench/suite_times.py --show t.json          # print a kept run again
 
 It is also the pytest plugin that measures (``-p bench.suite_times``): around every phase of
 every test (setup, call, teardown) it reads the worker's CPU time (``time.process_time``) and
@@ -104,15 +106,16 @@ def summarise(doc: dict, top: int = 25) -> str:
              "per worker (sum of test wall times): "
              + ", ".join(f"{w} {s:.1f} s" for w, s in sorted(workers.items())),
              "", f"{'file':48} {'tests':>5} {'wall s':>8} {'cpu s':>8} {'child cpu s':>11}"]
-    for name, f in sorted(files.items(), key=lambda kv: -kv[1]["wall"]):
+    for name, f in sorted(files.items(), key=lambda kv: -(kv[1]["cpu"] + kv[1]["kids"])):
         lines.append(f"{name:48} {f['n']:5d} {f['wall']:8.1f} {f['cpu']:8.1f} {f['kids']:11.1f}")
     total_cpu = sum(f["cpu"] + f["kids"] for f in files.values())
     lines += [f"{'total':48} {len(tests):5d} {sum(f['wall'] for f in files.values()):8.1f} "
               f"{sum(f['cpu'] for f in files.values()):8.1f} "
               f"{sum(f['kids'] for f in files.values()):11.1f}",
               f"CPU seconds in all (tests + their subprocesses): {total_cpu:.1f}",
-              "", f"the {top} longest tests (wall s, cpu s incl. children):"]
-    for nodeid, rec in sorted(tests.items(), key=lambda kv: -kv[1]["wall"])[:top]:
+              "", f"the {top} tests that took the most CPU (wall s, cpu s incl. children):"]
+    for nodeid, rec in sorted(tests.items(),
+                              key=lambda kv: -(kv[1]["cpu"] + kv[1]["cpu_children"]))[:top]:
         lines.append(f"  {rec['wall']:7.1f} {rec['cpu'] + rec['cpu_children']:7.1f}  "
                      f"{rec['worker']:4} {nodeid}")
     failed = [n for n, r in tests.items() if r["outcome"] == "failed"]
@@ -122,7 +125,12 @@ def summarise(doc: dict, top: int = 25) -> str:
 
 
 def main(argv: list[str]) -> int:
+    import shutil
     import tempfile
+    if argv[:1] == ["--show"]:
+        print(summarise(json.loads(Path(argv[1]).read_text()), top=int(os.environ.get(
+            "DL_SUITE_TIMES_TOP", "25"))))
+        return 0
     args = argv or ["-q", "-n", "2"]
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "times.json"
@@ -135,7 +143,10 @@ def main(argv: list[str]) -> int:
         print(f"\npytest exit status {proc.returncode}, {wall:.1f} s wall "
               f"(load average after: {os.getloadavg()})\n")
         if out.exists():
-            print(summarise(json.loads(out.read_text())))
+            print(summarise(json.loads(out.read_text()), top=int(os.environ.get(
+                "DL_SUITE_TIMES_TOP", "25"))))
+            if os.environ.get("DL_SUITE_TIMES_JSON"):
+                shutil.copy(out, os.environ["DL_SUITE_TIMES_JSON"])
     return proc.returncode
 
 
