@@ -23,6 +23,7 @@ from pathlib import Path
 import mpmath
 import pytest
 
+from conftest import shares_proof, verified
 from dl.arith.exact import eval_formula
 from dl.parse import parse_archive
 from dl.sim.certify import certify_trace
@@ -123,13 +124,13 @@ def test_lemmas_are_proved(result):
         assert status[name] == "proved", (name, status[name])
 
 
-# a long campaign (-m slow, about 3 minutes), like the file's pinned statuses (models/open/ in
-# test_statuses.py); the default run certifies that the entry is false
-# (test_safety_is_refuted_by_a_certified_run)
+# a long campaign (-m slow: auto explores the false entry for 4 CPU-minutes before it gives up),
+# like the file's pinned statuses (models/open/ in test_statuses.py); the default run certifies
+# that the entry is false (test_safety_is_refuted_by_a_certified_run)
 @pytest.mark.slow
+@shares_proof(MODEL)             # the same run as its pinned status
 def test_safety_is_not_proved():
-    (entry,) = verify_file(MODEL, entry_names=[SAFETY], timeout=TIMEOUT).entries
-    assert entry.name == SAFETY
+    (entry,) = [e for e in verified(MODEL, timeout=TIMEOUT).entries if e.name == SAFETY]
     assert entry.status != "proved"
     assert any(o.status != "proved" for o in entry.obligations)
 

@@ -174,9 +174,9 @@ def test_the_leader_acceleration_bound_is_not_used(tmp_path, proof_module, sourc
     assert _verify(path, proof_module).status == "proved"
 
 
-# every mutant re-runs the whole proof (about half a minute each): the suite keeps two, one
-# really unsafe and one that only breaks the argument; `pytest -m slow` runs them all
-IN_SUITE = ('leader-moves-down', 'window-y-halved')
+# every mutant re-runs the whole proof (about 8 CPU-seconds each): the suite keeps one, really
+# unsafe; `pytest -m slow` runs them all
+IN_SUITE = ('leader-moves-down',)
 
 
 @pytest.mark.parametrize("name,old,new,label", [

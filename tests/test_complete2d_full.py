@@ -153,9 +153,9 @@ def test_the_adversary_finds_no_violation(source):
     assert result.runs == 2 and result.counterexample is None and result.worst_margin >= 0
 
 
-# every mutant re-runs the whole proof (about half a minute each): the suite keeps two, one
-# really unsafe and one that only breaks the argument; `pytest -m slow` runs them all
-IN_SUITE = ('leader-approach-doubled', 'test-forgets-eps')
+# every mutant re-runs the whole proof (about 15 CPU-seconds each): the suite keeps one, really
+# unsafe, whose failure is in the leader's part of the argument; `pytest -m slow` runs them all
+IN_SUITE = ('leader-approach-doubled',)
 
 
 @pytest.mark.parametrize("name,old,new,label", [

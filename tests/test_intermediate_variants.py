@@ -59,6 +59,13 @@ def _check(result, status, where):
 
 # ───────────────────────── (b) separate time triggers ─────────────────────────
 
+# The mutant campaigns below are long (2-5 CPU-seconds a mutant, each re-runs the proof): the
+# mutants marked SLOW run with -m slow; the default run keeps, in each family, mutants of both
+# kinds (an obligation that fails, a script that stops).  The two SLOW mutants of family (b) have
+# twins in tests/test_mutants_intermediate.py (turn-radius-may-be-0, init-drops-ly-fy>=minfd)
+# that stay in the default run.
+SLOW = pytest.mark.slow
+
 # the proved models are computed once and shared with their pinned statuses
 # (test_statuses.py), with the default budget: TIMEOUT = 2 gives the same z3 resource limit
 # (z3bridge.budget), only a shorter wall-clock safety cap
@@ -90,11 +97,11 @@ TWO_MUTANTS = [
                  "error", "fvx = (lx - fx)/T is not in the context", id="b-fvx-off-by-1"),
     # r = 0 allowed: the ODE divides by r (see test_mutants_intermediate.py).
     pytest.param("?r>=minr | r<=-minr", "?r>=0 | r<=0",
-                 "open", "Inner step › cut 1", id="b-turn-radius-may-be-0"),
+                 "open", "Inner step › cut 1", id="b-turn-radius-may-be-0", marks=SLOW),
     # UNSAFE at zero iterations (lx=fx=ly=fy=0).
     pytest.param("  & ly-fy>=minfd & (lx-fx)^2+(ly-minfd-fy)^2<=(maxfd-minfd)^2\n  ->",
                  "  & (lx-fx)^2+(ly-minfd-fy)^2<=(maxfd-minfd)^2\n  ->",
-                 "open", "Init", id="b-init-drops-ly-fy>=minfd"),
+                 "open", "Init", id="b-init-drops-ly-fy>=minfd", marks=SLOW),
     # FALSE at zero iterations (follower maxfd-minfd.. maxfd behind).
     pytest.param("(lx-fx)^2+(ly-fy)^2<=maxfd^2)", "(lx-fx)^2+(ly-fy)^2<=(maxfd-minfd)^2)",
                  "open", "Post: |p-f| <= D implies the maximum distance", id="b-post-strengthened"),
@@ -129,10 +136,15 @@ def test_turn_bound_maximum_distance_is_proved():
 # the full model has no proof script: auto explores it for minutes before it gives up, so this
 # is a long campaign (-m slow), like its pinned status (models/open/ in test_statuses.py);
 # that it is really unsafe is certified (test_certify.py::test_turn_bound_chase_counterexample_
-# is_certified)
+# is_certified).  TURN_PROOF has no script for this entry, so it is proved as without one: the
+# run is shared with the pinned status.
 @pytest.mark.slow
+@shares_proof(TURN_CHASE)
 def test_turn_bound_full_model_is_not_proved():
-    (full,) = verify_file(TURN_CHASE, None, load_proof_module(TURN_PROOF), timeout=TIMEOUT).entries
+    from dl.verify import proof_for
+    assert proof_for(load_proof_module(TURN_PROOF), parse_archive(
+        TURN_CHASE.read_text(encoding="utf-8")).entries[0]) is None
+    (full,) = verified(TURN_CHASE).entries
     assert full.name == FULL and full.status != "proved"
 
 
@@ -214,13 +226,13 @@ MAX_MUTANTS = [
     pytest.param("& t<=T &", "& t<=2*T &", "error", "t <= T is not in the context",
                  id="a-trigger-bound-2T"),
     # UNSAFE: clock never reset (t=-5 initially: the follower walks 6T along its line).
-    pytest.param("     t := 0;\n", "", "open", "Step › cut 2", id="a-clock-never-reset"),
+    pytest.param("     t := 0;\n", "", "open", "Step › cut 2", id="a-clock-never-reset", marks=SLOW),
     # UNSAFE at zero iterations: only "behind by minfd" is left, |l-f| may exceed maxfd.
     pytest.param("\n  & (lx-minfd*ldx-fx)^2+(ly-minfd*ldy-fy)^2<=(maxfd-minfd)^2\n", "\n",
                  "error", "is not in the context", id="a-init-drops-distance"),
     # FALSE at zero iterations.
     pytest.param("(lx-fx)^2+(ly-fy)^2<=maxfd^2)", "(lx-fx)^2+(ly-fy)^2<=(maxfd-minfd)^2)",
-                 "open", "Post", id="a-post-strengthened"),
+                 "open", "Post", id="a-post-strengthened", marks=SLOW),
     # UNSAFE: heading (ldx,ldy) not a unit vector: the leader's real speed lv*|h| is unbounded.
     pytest.param("& lv>=0 & ldx^2+ldy^2=1\n", "& lv>=0\n",
                  "error", "ldx^2 + ldy^2 = 1 is not in the context", id="a-heading-not-unit"),
@@ -235,7 +247,7 @@ MAX_MUTANTS = [
                  id="a-domain-drops-lv>=0", marks=pytest.mark.slow),
     # UNSAFE: the heading's ODE is wrong, (ldx,ldy) leaves the unit circle and grows.
     pytest.param("ldx'=-lv*ldy/r", "ldx'=-2*lv*ldy/r", "open", "Step › cut 1",
-                 id="a-heading-ode-wrong"),
+                 id="a-heading-ode-wrong", marks=SLOW),
 ]
 
 

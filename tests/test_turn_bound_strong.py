@@ -91,7 +91,15 @@ MUTANTS = [
 ]
 
 
-@pytest.mark.parametrize("old, new, where", [pytest.param(*m[1:], id=m[0]) for m in MUTANTS])
+# the mutants whose failure is found only after the whole proof ran (about 4 CPU-seconds each)
+# are a long campaign (-m slow); the default run keeps the others, of both kinds (an obligation
+# that fails: speed-bound-doubled, domain-drops-lv>=0; a script that stops: the rest)
+SLOW_MUTANTS = {"old-turn-bound", "init-drops-behind", "post-strengthened", "clock-never-reset"}
+
+
+@pytest.mark.parametrize("old, new, where", [
+    pytest.param(*m[1:], id=m[0], marks=pytest.mark.slow if m[0] in SLOW_MUTANTS else ())
+    for m in MUTANTS])
 def test_mutant_is_not_proved(tmp_path, old, new, where):
     text = MODEL.read_text(encoding="utf-8")
     cut = text.index(f'ArchiveEntry "{WEAK}"')
@@ -135,8 +143,11 @@ PINS = [(STRONG, ""), (STRONG, "T=1 & minfd=10 & maxfd=11 & minr=21 & "),
         (WEAK, "T=1 & minfd=3 & maxfd=5 & minr=4 & ")]
 
 
-@pytest.mark.parametrize("name, pin", PINS,
-                         ids=["random-constants", "boundary-strong", "boundary-weak"])
+# about 6-9 CPU-seconds each: the default run keeps the boundary of the strong bound (the
+# regime of the old model's counterexample), -m slow runs the other two
+@pytest.mark.parametrize("name, pin", [
+    pytest.param(*p, id=i, marks=() if i == "boundary-strong" else pytest.mark.slow)
+    for p, i in zip(PINS, ["random-constants", "boundary-strong", "boundary-weak"])])
 def test_adversarial_simulation_finds_no_violation(name, pin):
     text = MODEL.read_text(encoding="utf-8")
     text = text[text.index(f'ArchiveEntry "{name}"'):]
