@@ -37,6 +37,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.arith.exact import eval_formula
 from dl.parse import parse_archive
 from dl.sim.simulate import simulate
@@ -89,8 +90,10 @@ def _verify(path: Path, proof_module):
     return entry
 
 
-def test_model_is_proved(proof_module):
-    entry = _verify(MODEL, proof_module)
+# the proof is computed once and shared with its pinned status (test_statuses.py)
+@shares_proof(MODEL)
+def test_model_is_proved():
+    (entry,) = verified(MODEL, PROOF, timeout=TIMEOUT).entries
     assert entry.status == "proved", entry.message
     assert all(o.status == "proved" for o in entry.obligations)
     assert len(entry.obligations) >= 250
@@ -171,9 +174,9 @@ def test_the_leader_acceleration_bound_is_not_used(tmp_path, proof_module, sourc
     assert _verify(path, proof_module).status == "proved"
 
 
-# every mutant re-runs the whole proof (about half a minute each): the suite keeps two, one
-# really unsafe and one that only breaks the argument; `pytest -m slow` runs them all
-IN_SUITE = ('leader-moves-down', 'window-y-halved')
+# every mutant re-runs the whole proof (about 8 CPU-seconds each): the suite keeps one, really
+# unsafe; `pytest -m slow` runs them all
+IN_SUITE = ('leader-moves-down',)
 
 
 @pytest.mark.parametrize("name,old,new,label", [
