@@ -103,8 +103,29 @@ def _lie_derivative_raw(t: Term, ode: ODE) -> sympy.Expr:
 
 
 def darboux_cofactor(p: Term, ode: ODE) -> Term | None:
-    """A polynomial g with p' = g·p + r by polynomial division (None if p' is not a multiple
-    of p up to a remainder-free quotient, or if anything is not polynomial)."""
+    """A polynomial g with p' = g·p by polynomial division (None if p does not divide p', or
+    if anything is not polynomial).
+
+    Polynomial p and p' are divided exactly in :mod:`dl.arith.poly` (no sympy import: the
+    quotient of an exact division is unique, so it is the polynomial sympy's ``div`` finds);
+    only terms outside that normal form (a division by a variable, say) go to sympy."""
+    from dl.arith import poly
+    try:
+        ps = poly.from_term(p)
+        dp = poly.lie_derivative(p, ode)
+    except (poly.NotPolynomial, RecursionError):
+        return _darboux_cofactor_sympy(p, ode)
+    if not (poly.variables(ps) | poly.variables(dp)):
+        return None
+    # a negative exponent in the canonical form is a true quotient, which sympy's simplify
+    # cannot make polynomial either: no cofactor
+    if not (poly.is_polynomial(ps) and poly.is_polynomial(dp)):
+        return None
+    q = poly.exact_quotient(dp, ps)
+    return None if q is None else poly.to_term(q)
+
+
+def _darboux_cofactor_sympy(p: Term, ode: ODE) -> Term | None:
     try:
         ps = sympy.expand(to_sympy(p))
         # simplify is by far the slowest step and changes nothing when the expanded Lie
@@ -129,7 +150,62 @@ def polynomial_solution(ode: ODE, clock: str, initial: dict[str, str]) -> dict[s
     """Closed-form solutions ``x(s)`` when each right-hand side is a polynomial in already
     solved variables (e.g. ``x'=v, v'=a, t'=1``); ``initial[x]`` names x's initial value.
 
-    Returns None if the system is not of that triangular form."""
+    Returns None if the system is not of that triangular form.  Polynomial right-hand sides
+    are integrated in :mod:`dl.arith.poly` (no sympy import); anything else goes to sympy."""
+    solution = _polynomial_solution_poly(ode, clock, initial)
+    if solution is not NotImplemented:
+        return solution
+    return _polynomial_solution_sympy(ode, clock, initial)
+
+
+def _polynomial_solution_poly(ode: ODE, clock: str, initial: dict[str, str]):
+    """The answer by exact polynomial integration, or ``NotImplemented`` when only sympy can
+    tell.  A variable is solved once the variables its right-hand side depends on are; which
+    ones those are depends on how far the right-hand side is simplified: sympy's automatic
+    simplification (``x - x`` cancels, ``(x+1)^2 - x^2`` does not) lies between the variables
+    written (``free_vars``) and those of the expanded polynomial.  Fewer dependencies solve
+    more, so: stuck even with the expanded ones means sympy is stuck too (None); solved with
+    the written ones means sympy solves it too, to the same polynomials (the solution of a
+    triangular system is unique); in between, sympy decides."""
+    from dl.arith import poly
+    from dl.semantics import free_vars
+    odevars = set(ode.variables)
+    try:
+        rhs = {x: poly.from_term(t) for x, t in ode.equations}
+    except (poly.NotPolynomial, RecursionError):
+        return NotImplemented
+
+    def solve(deps_of) -> dict | None:
+        solved: dict[str, dict] = {}
+        pending = dict(rhs)
+        while pending:
+            progress = False
+            for x, f in list(pending.items()):
+                deps = deps_of(x) & odevars
+                if deps <= set(solved) and x not in deps:
+                    g = poly.substitute(f, {v: solved[v] for v in deps})
+                    solved[x] = poly.add(poly.variable(initial[x]), poly.integrate_from_zero(g, clock))
+                    del pending[x]
+                    progress = True
+            if not progress:
+                return None
+        return solved
+
+    written = dict(ode.equations)
+    try:
+        if solve(lambda x: set(poly.variables(rhs[x]))) is None:
+            return None
+    except poly.NotPolynomial:
+        pass
+    if not all(poly.is_polynomial(f) for f in rhs.values()):
+        return NotImplemented
+    solved = solve(lambda x: set(free_vars(written[x])))
+    if solved is None:
+        return NotImplemented
+    return {x: poly.to_term(e) for x, e in solved.items()}
+
+
+def _polynomial_solution_sympy(ode: ODE, clock: str, initial: dict[str, str]) -> dict[str, Term] | None:
     s = sympy.Symbol(clock, real=True)
     odevars = set(ode.variables)
     solved: dict[str, sympy.Expr] = {}

@@ -599,15 +599,22 @@ def _explain_failure(session, g, pos, c, ode) -> None:
 
 
 def _lie_text(c: Formula, ode: ODE) -> str:
+    from dl.arith import poly
     parts = []
     for cmp in _comparisons(c):
+        t = Minus(cmp.left, cmp.right)
         try:
-            d = sympy_bridge.lie_derivative(Minus(cmp.left, cmp.right), ode)
-        except sympy_bridge.NotPolynomial:
-            continue
+            # the expanded polynomial, printed in dL syntax: sympy.simplify (and importing
+            # sympy) would cost far more than the proof attempt that failed
+            d, diff = poly.to_text(poly.lie_derivative(t, ode)), poly.to_text(poly.from_term(t))
+        except (poly.NotPolynomial, RecursionError):
+            try:
+                d = sympy_bridge.lie_derivative(t, ode)
+            except sympy_bridge.NotPolynomial:
+                continue
+            diff = sympy_bridge.to_sympy(t).expand()
         word = {"=": "must be 0", "!=": "must be 0", ">=": "may be negative",
                 ">": "may be negative", "<=": "may be positive", "<": "may be positive"}[cmp.op]
-        diff = sympy_bridge.to_sympy(Minus(cmp.left, cmp.right)).expand()
         parts.append(f"Lie derivative of {diff} is {d}, which {word}")
     return "; ".join(parts) if parts else "the Lie derivative condition fails"
 
