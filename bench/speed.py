@@ -3,7 +3,8 @@
     .venv/bin/python bench/speed.py            # every figure
     .venv/bin/python bench/speed.py loop ode   # only some (names below)
 
-Figures (absolute times are noisy on a shared machine; the ratios are what counts):
+Figures (CPU seconds, of this process or of the child; absolute times are noisy on a shared
+machine, the ratios are what counts, and the load average is printed with each):
 
   intermediate  in-process ``verify intermediate`` (proof script, no cache): total time and the
                 sum of z3's own ``check`` time; goal ratio <= 1.3
@@ -35,8 +36,19 @@ sys.path.insert(0, str(ROOT))
 PY = sys.executable
 
 
+def cpu() -> float:
+    """CPU seconds of this process (all threads): on a machine shared with other jobs, wall
+    time measures the neighbours as much as us."""
+    return time.process_time()
+
+
+def load() -> str:
+    return f"load {os.getloadavg()[0]:.1f}"
+
+
 class Z3Clock:
-    """Sums the wall time spent inside ``z3.Solver.check`` (z3's own solving time)."""
+    """Sums the CPU time spent inside ``z3.Solver.check`` (z3's own solving time), measured
+    on the calling thread, which is where z3 solves."""
 
     def __init__(self):
         import z3
@@ -49,11 +61,11 @@ class Z3Clock:
         clock = self
 
         def check(solver, *args):
-            start = time.perf_counter()
+            start = time.thread_time()
             try:
                 return original(solver, *args)
             finally:
-                clock.seconds += time.perf_counter() - start
+                clock.seconds += time.thread_time() - start
                 clock.calls += 1
 
         self.z3.Solver.check = check
@@ -75,31 +87,34 @@ def timed_verify(path: Path, with_script: bool = True) -> tuple[float, float, in
     model, proof = resolve_target(str(path))
     module = load_proof_module(proof) if (with_script and proof is not None) else None
     with Z3Clock() as clock:
-        start = time.perf_counter()
+        start = cpu()
         result = verify_file(model, proof_module=module)
-        total = time.perf_counter() - start
+        total = cpu() - start
     return total, clock.seconds, clock.calls, [e.status for e in result.entries] or [result.error]
 
 
 def fig_intermediate() -> None:
     total, z3s, n, st = timed_verify(ROOT / "models" / "intermediate.kyx")
     print(f"intermediate (script): {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"ratio {total / z3s:5.2f}x  [{', '.join(st)}]  (goal <= 1.3x)")
+          f"ratio {total / z3s:5.2f}x  [{', '.join(st)}]  (goal <= 1.3x; {load()})")
 
 
 def fig_auto() -> None:
     total, z3s, n, st = timed_verify(ROOT / "models" / "intermediate.kyx", with_script=False)
     print(f"intermediate (auto):   {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"z3 share {100 * z3s / total:5.1f}%  [{', '.join(st)}]  (goal >= 50%)")
+          f"z3 share {100 * z3s / total:5.1f}%  [{', '.join(st)}]  (goal >= 50%; {load()})")
+
+
+def _child_cpu(cmd: list[str], **kw) -> tuple[float, float]:
+    """(CPU seconds, peak resident MB) of one child process (user + system time)."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **kw)
+    _, _, usage = os.wait4(proc.pid, 0)
+    return usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
 
 
 def _wall(cmd: list[str], repeat: int = 5, **kw) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, **kw)
-        best = min(best, time.perf_counter() - start)
-    return best
+    """The least CPU time of ``repeat`` runs of a child process (the name is historical)."""
+    return min(_child_cpu(cmd, **kw)[0] for _ in range(repeat))
 
 
 TRIVIAL = """ArchiveEntry "trivial"
@@ -124,15 +139,12 @@ def fig_startup() -> None:
                              cwd=ROOT).stdout
     sympy = "imports sympy" if "SYMPY" in out.replace("NOSYMPY", "") else "no sympy"
     print(f"startup: import z3 {base:5.2f} s; dl --help {helpt:5.2f} s ({helpt / base:4.2f}x); "
-          f"dl verify trivial {verify:5.2f} s ({verify / base:4.2f}x), {sympy}  (goal <= 1.3x)")
+          f"dl verify trivial {verify:5.2f} s ({verify / base:4.2f}x), {sympy}  (goal <= 1.3x; {load()})")
 
 
 def _run_rss(cmd: list[str], **kw) -> tuple[float, float]:
-    """(wall seconds, peak resident MB) of one child process."""
-    start = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **kw)
-    _, _, usage = os.wait4(proc.pid, 0)
-    return time.perf_counter() - start, usage.ru_maxrss / 1024
+    """(CPU seconds, peak resident MB) of one child process."""
+    return _child_cpu(cmd, **kw)
 
 
 def fig_warm() -> None:
@@ -141,7 +153,7 @@ def fig_warm() -> None:
         cold, rss = _run_rss(cmd)
         warm, _ = _run_rss(cmd)
     print(f"verify --all: cold {cold:6.2f} s, warm {warm:6.2f} s, ratio {warm / cold:4.2f}  "
-          f"(goal <= 0.15); peak memory cold {rss:6.1f} MB")
+          f"(goal <= 0.15); peak memory cold {rss:6.1f} MB  ({load()})")
 
 
 def loop_formula(n: int):
@@ -167,10 +179,10 @@ def timed_auto(formula) -> tuple[float, float, bool]:
     from dl.tactics.core import ProofSession
     _no_cache()
     with Z3Clock() as clock:
-        start = time.perf_counter()
+        start = cpu()
         s = ProofSession(formula)
         auto(s)
-        total = time.perf_counter() - start
+        total = cpu() - start
     return total, clock.seconds, s.proved
 
 
@@ -180,7 +192,7 @@ def _growth(name: str, build, sizes) -> None:
         total, z3s, proved = timed_auto(build(n))
         rows.append((n, total, z3s, proved))
         print(f"{name} n={n:4d}: {total:7.2f} s, z3 {100 * z3s / total:5.1f}%, "
-              f"{'proved' if proved else 'NOT proved'}")
+              f"{'proved' if proved else 'NOT proved'}  ({load()})")
     (n1, t1, _, _), (n2, t2, z2, _) = rows[-2], rows[-1]
     print(f"{name}: t({n2})/t({n1}) = {t2 / t1:4.2f} (goal <= 2.2), z3 at n={n2}: "
           f"{100 * z2 / t2:4.1f}% (goal >= 30%)")
@@ -204,7 +216,7 @@ def fig_memory() -> None:
     secs, rss = _run_rss([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", str(big)])
     secs2, rss2 = _run_rss([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", "--all"])
     print(f"memory: peak {rss2:6.1f} MB for verify --all ({secs2:5.1f} s), "
-          f"{rss:6.1f} MB for the largest archive {big.relative_to(ROOT)} ({secs:5.1f} s)")
+          f"{rss:6.1f} MB for the largest archive {big.relative_to(ROOT)} ({secs:5.1f} s)  ({load()})")
 
 
 FIGURES = {"intermediate": fig_intermediate, "auto": fig_auto, "startup": fig_startup,

@@ -589,7 +589,8 @@ def rename(e: Expr, old: str, new: str) -> Expr:
 
 def fresh_name(base: str, avoid: Iterable[str]) -> str:
     """A variable name derived from ``base`` (``x`` -> ``x_0``, ``x_1``, ...) not in ``avoid``."""
-    avoid = set(avoid)
+    if not isinstance(avoid, (set, frozenset)):
+        avoid = set(avoid)
     stem = base.split("_")[0] if "_" in base else base
     if stem not in avoid and stem == base:
         return stem

@@ -1,7 +1,9 @@
 """Hybrid-program axioms and rules: [:=] [:=*] [?] [;] [∪] ⟨·⟩ [] ∧, G, M, loop."""
 from __future__ import annotations
 
-from dl.kernel.proof import RuleError, Sequent, _box, _constant_context, _expect, rule
+from dl.kernel.proof import (
+    RuleError, Sequent, _box, _constant_context, _expect, _mentioning, rule,
+)
 from dl.semantics import all_vars, bound_vars, free_vars, fresh_name, rename, substitute
 from dl.syntax import (
     And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Forall, Formula, Imply, Loop,
@@ -42,8 +44,11 @@ def assignb_eq(goal: Sequent, pos: int):
 
     # the formula at pos is replaced below, so it is not renamed (renaming it would cost a
     # walk over the whole remaining program at every assignment)
-    ante = [g if -(i + 1) == pos else renamed(g) for i, g in enumerate(goal.ante)]
-    succ = [g if i + 1 == pos else renamed(g) for i, g in enumerate(goal.succ)]
+    ante, succ = list(goal.ante), list(goal.succ)
+    for side, skip in ((ante, -pos - 1), (succ, pos - 1)):
+        for i in _mentioning(side, x):      # one C-level pass over the memoised name sets
+            if i != skip:
+                side[i] = rename(side[i], x, old)
     eq = Cmp("=", Var(x), renamed(theta))
     # the formula at pos becomes the postcondition itself, about the new value of x
     if pos > 0:

@@ -8,11 +8,22 @@ apart (``propositional``, ``quantifiers``, ``programs``, ``ode``, ``arithmetic``
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import compress, repeat
+from operator import is_
 from typing import Callable
 
+from dl import syntax as _syntax
 from dl.arith import z3bridge
 from dl.semantics import SubstitutionClash, all_vars, free_vars
 from dl.syntax import Box, Formula, is_node
+
+# The formula classes of dl.syntax: a sequent checks its formulas' types against this set in
+# one C-level pass (``issuperset(map(type, ...))``) and only on a miss walks them one by one
+# with the full check, which then raises — so a step costs the same however large the
+# antecedent has grown (a loop body of n assignments leaves n equations in it).
+_FORMULA_TYPES = frozenset(
+    c for c in vars(_syntax).values()
+    if isinstance(c, type) and issubclass(c, Formula) and c.__module__ == _syntax.__name__)
 
 
 class RuleError(ValueError):
@@ -38,6 +49,9 @@ class Sequent:
     def __post_init__(self) -> None:
         object.__setattr__(self, "ante", tuple(self.ante))
         object.__setattr__(self, "succ", tuple(self.succ))
+        if _FORMULA_TYPES.issuperset(map(type, self.ante)) and \
+                _FORMULA_TYPES.issuperset(map(type, self.succ)):
+            return
         for f in (*self.ante, *self.succ):
             if not isinstance(f, Formula) or not is_node(f):
                 raise TypeError(f"a sequent holds dl.syntax formulas, not {f!r}")
@@ -73,10 +87,8 @@ class Sequent:
         return Sequent(self.ante, self.succ + fs)
 
     def names(self) -> frozenset[str]:
-        out: set[str] = set()
-        for f in (*self.ante, *self.succ):
-            out |= all_vars(f)
-        return frozenset(out)
+        """Every variable name in the sequent (free or bound)."""
+        return frozenset().union(*_all_vars_each(self.ante), *_all_vars_each(self.succ))
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,6 +224,19 @@ def rule(fn: Callable) -> Callable:
 
 
 # ───────────────────────────── helpers ─────────────────────────────
+
+def _all_vars_each(fs: tuple[Formula, ...]) -> list[frozenset[str]]:
+    """``[all_vars(f) for f in fs]``, read from the nodes' memo in C-level passes, with a call
+    only for the formulas not seen before (a step changes one or two formulas of a sequent)."""
+    avs = list(map(getattr, fs, repeat("_av"), repeat(None)))
+    for i in compress(range(len(avs)), map(is_, avs, repeat(None))):
+        avs[i] = all_vars(fs[i])          # a formula new in this step: computed and memoised
+    return avs
+
+
+def _mentioning(fs: tuple[Formula, ...], x: str) -> list[int]:
+    """The positions in ``fs`` of the formulas in which the name ``x`` occurs."""
+    return list(compress(range(len(fs)), map(frozenset.__contains__, _all_vars_each(fs), repeat(x))))
 
 def _expect(f: Formula, kind, pos: int, what: str):
     if not isinstance(f, kind):

@@ -42,11 +42,15 @@ def _short(f: Formula, limit: int = 48) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
+_FLATTEN = frozenset({And, Exists, Not})
+
+
 def _step(session: ProofSession, g: int) -> list[int]:
     """One decomposition step on goal g; returns the goals to continue with."""
     seq = session.sequent(g)
-    # antecedent: flatten conjunctions and existentials first
-    for i, f in enumerate(seq.ante):
+    # antecedent: flatten conjunctions and existentials first (the type test is one C-level
+    # pass; the antecedent of a long program holds one equation per assignment)
+    for i, f in (enumerate(seq.ante) if not _FLATTEN.isdisjoint(map(type, seq.ante)) else ()):
         pos = -(i + 1)
         if isinstance(f, And):
             return session.apply(g, "andL", pos)
