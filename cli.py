@@ -66,12 +66,64 @@ if something is open/refuted/failed, else 0 (all proved).
 """
 
 
+class _LazyParser(argparse.ArgumentParser):
+    """A sub-command's parser whose arguments are added by ``populate`` when it is first used
+    (parsing or help): the arguments of ``explain`` come from the report modules, which take
+    longer to import than all of ``dl --help`` or ``dl verify`` of a small file."""
+
+    def __init__(self, *args, populate=None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._populate = populate
+
+    def _ensure(self) -> None:
+        populate, self._populate = self._populate, None
+        if populate is not None:
+            populate(self)
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._ensure()
+        return super().parse_known_args(args, namespace)
+
+    def format_help(self) -> str:
+        self._ensure()
+        return super().format_help()
+
+    def format_usage(self) -> str:
+        self._ensure()
+        return super().format_usage()
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the versions are looked up only when asked for (importing sympy for
+    its version string cost a second on every start)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
+def _explain_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl.report import explain_command
+    parser.description = explain_command.DESCRIPTION
+    explain_command.add_arguments(parser)
+
+
+def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl.sim import command as sim_command
+    parser.description = sim_command.HELP
+    sim_command.add_arguments(parser)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dl", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--version", action="version", version=version_text(),
+    p.add_argument("--version", action=_VersionAction,
                    help="print the versions of dl-verify, z3 and sympy (they decide results)")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_LazyParser)
 
     v = sub.add_parser("verify", help="prove models or .kyx archives", description=VERIFY_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -123,16 +175,13 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("-o", "--output", metavar="OUT", help="merged JSON (default: stdout)")
     m.add_argument("--junit", metavar="OUT", help="also write the merged JUnit XML")
 
-    from dl.sim import command as sim_command
-    sim_command.add_arguments(sub.add_parser(
-        "simulate", help="simulate a model and look for a violating run",
-        description=sim_command.HELP, formatter_class=argparse.RawDescriptionHelpFormatter))
+    sub.add_parser("simulate", help="simulate a model and look for a violating run",
+                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                   populate=_simulate_arguments)
 
-    from dl.report import explain_command
-    explain_command.add_arguments(sub.add_parser(
-        "explain", help="explain a model and its proof as a proof sketch (text/md/html/tex)",
-        description=explain_command.DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter))
+    sub.add_parser("explain", help="explain a model and its proof as a proof sketch (text/md/html/tex)",
+                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                   populate=_explain_arguments)
 
     from dl.chain.command import add_parser as add_chain_parser
     add_chain_parser(sub)
@@ -272,9 +321,8 @@ def version_text() -> str:
     except ImportError:
         z3v = "not installed"
     try:
-        import sympy
-        spv = sympy.__version__
-    except ImportError:
+        spv = metadata.version("sympy")      # the installed distribution, without importing it
+    except metadata.PackageNotFoundError:
         spv = "not installed"
     return f"dl-verify {mine} (z3 {z3v}, sympy {spv})"
 

@@ -6,11 +6,8 @@ different processes, and the report keeps the input order.
 from __future__ import annotations
 
 import os
-import subprocess
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from xml.sax.saxutils import escape, quoteattr
 
 from dl.pipeline.locate import project_root, scripts_affected
 from dl.pipeline.results import SCHEMA_VERSION, EntryResult, FileResult
@@ -136,6 +133,7 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
             # make the user's key once, before the workers start (each would make its own)
             from dl.arith.cache import load_user_key
             load_user_key()
+        from concurrent.futures import ProcessPoolExecutor   # only for --jobs (slow import)
         with ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init) as pool:
             futures = {item.index: pool.submit(_run_item, item, timeout, cache_dir, dump_dir,
                                                None, fallback, falsify_dir, recheck)
@@ -164,6 +162,8 @@ def _case_name(r: FileResult, e: EntryResult) -> str:
 def junit(results: list[FileResult]) -> str:
     """JUnit XML: one testsuite per file, one testcase per entry (properties: its position in
     the file and the SHA-256 of the problem it is about); obligations in the failure."""
+    # imported here: xml.sax.saxutils pulls in urllib.request, most of a start-up's imports
+    from xml.sax.saxutils import escape, quoteattr
     lines = ['<?xml version="1.0" encoding="UTF-8"?>']
     total = sum(len(r.entries) or 1 for r in results)
     failures = sum(1 for r in results for e in r.entries if e.status in ("open", "refuted"))
@@ -271,6 +271,7 @@ def changed_targets(rev: str, root: Path | None = None) -> tuple[list[str], str]
     root = Path(root)
 
     def git(*args) -> list[str]:
+        import subprocess
         proc = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
         if proc.returncode != 0:
             raise ValueError(f"git {' '.join(args)}: {proc.stderr.strip() or 'failed'}")

@@ -22,7 +22,6 @@ from dl.pipeline.locate import (  # noqa: F401  (public names of dl.verify)
 from dl.pipeline.results import EntryResult, FileResult  # noqa: F401
 from dl.pipeline.verdict import RECHECK, problem_text, verdict
 from dl.tactics.auto import auto
-from dl.tactics.bellerophon import UnsupportedTactic, parse_tactic, run_tactic
 from dl.tactics.core import ProofSession, TacticFailed
 
 # where the bundled models are (kept for callers that used these names)
@@ -117,6 +116,8 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     tt = entry.tactic()
     if tt is None:
         return verify_entry(entry, None, "auto", timeout, progress, index)
+    # imported here: most archives carry no tactic, and the Bellerophon module is large
+    from dl.tactics.bellerophon import UnsupportedTactic, parse_tactic, run_tactic
     start = time.perf_counter()
     problem, bad = _expand(entry, index, start)
     if bad is not None:
