@@ -31,7 +31,12 @@ __all__ = ["pretty", "pretty_term", "pretty_formula", "pretty_program", "format_
 
 
 def pretty(e) -> str:
-    """Print any term, formula or program in .kyx syntax."""
+    """Print any term, formula or program in .kyx syntax.
+
+    A node's text does not depend on where it occurs (its parent adds the parentheses), so
+    it is kept on the node (slot ``_pp``) once printed: obligations, labels and cache keys
+    print the same subformulas again and again.  Kept per node, not per equal tree, since
+    the ``@invariant`` annotations are printed but take no part in equality."""
     if isinstance(e, Term):
         return pretty_term(e)
     if isinstance(e, Formula):
@@ -126,6 +131,16 @@ def _left_chain(t: Term, classes: tuple, prec: int) -> str:
 
 
 def pretty_term(t: Term) -> str:
+    try:
+        return t._pp
+    except AttributeError:
+        pass
+    text = _pretty_term(t)
+    object.__setattr__(t, "_pp", text)
+    return text
+
+
+def _pretty_term(t: Term) -> str:
     match t:
         case Number(value=v):
             return format_number(v)
@@ -184,6 +199,16 @@ _RIGHT_CHAINS = {And: (And, _F_AND, " & "), Or: (Or, _F_OR, " | "), Imply: (Impl
 
 
 def pretty_formula(f: Formula) -> str:
+    try:
+        return f._pp
+    except AttributeError:
+        pass
+    text = _pretty_formula(f)
+    object.__setattr__(f, "_pp", text)
+    return text
+
+
+def _pretty_formula(f: Formula) -> str:
     match f:
         case TrueF():
             return "true"
@@ -236,6 +261,16 @@ def _choice_level(p: Program) -> str:
 
 
 def pretty_program(p: Program) -> str:
+    try:
+        return p._pp
+    except AttributeError:
+        pass
+    text = _pretty_program(p)
+    object.__setattr__(p, "_pp", text)
+    return text
+
+
+def _pretty_program(p: Program) -> str:
     match p:
         case Assign(name=x, term=e):
             return f"{x} := {pretty_term(e)};"

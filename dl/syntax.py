@@ -71,10 +71,11 @@ class Expr:
     ``@invariant`` hints), and *iterative*: a formula nested 10^4 deep compares and hashes
     without reaching Python's recursion limit.  A node's hash is computed once and kept in a
     slot; so are the results of the static-semantics traversals (``dl.semantics`` fills the
-    ``_fv``/``_av``/``_bv``/``_mbv``/``_fo``/``_md`` slots).  These caches are invisible: they are no dataclass
+    ``_fv``/``_av``/``_bv``/``_mbv``/``_fo``/``_md`` slots, ``dl.printer`` the ``_pp`` slot with the node's
+    printed text).  These caches are invisible: they are no dataclass
     fields, take no part in equality, printing or pickling, and a node stays immutable.
     """
-    __slots__ = ("_hash", "_fv", "_av", "_bv", "_mbv", "_fo", "_md")
+    __slots__ = ("_hash", "_fv", "_av", "_bv", "_mbv", "_fo", "_md", "_pp")
 
     def __hash__(self) -> int:
         h = getattr(self, "_hash", None)

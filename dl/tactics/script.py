@@ -126,10 +126,13 @@ def ghost(s: ProofSession, g: int, name: str, value: Term | str, why: str = "") 
 
 def _hide_all_but(s: ProofSession, g: int, keep_ante, keep_succ) -> int:
     """Weaken a goal down to the listed formulas (sound; keeps z3's question small)."""
+    # membership by hash (structural, as ==): a list scan compared every pair of formulas
     seq = s.sequent(g)
+    present = set(seq.ante)
     for f in keep_ante:
-        if f not in seq.ante:
+        if f not in present:
             raise TacticFailed(f"lemma: the fact {f} is not in the context")
+    keep_ante, keep_succ = set(keep_ante), set(keep_succ)
     for i in reversed(range(len(seq.succ))):
         if seq.succ[i] not in keep_succ:
             (g,) = s.apply(g, "hide", i + 1)
