@@ -80,29 +80,41 @@ def _no_cache():
     z3bridge.configure(cache=None, dump_dir=None)
 
 
+#: CPU seconds of the main thread in the last timed_verify (without the helper thread that
+#: makes the next z3 context while z3 solves: that work runs on the other core)
+LAST_MAIN_THREAD = [0.0]
+
+
 def timed_verify(path: Path, with_script: bool = True) -> tuple[float, float, int, list[str]]:
-    """(total seconds, z3 check seconds, z3 calls, statuses) of one in-process verify_file."""
+    """(total CPU seconds, z3 check seconds, z3 calls, statuses) of one in-process verify_file."""
     from dl.verify import load_proof_module, resolve_target, verify_file
     _no_cache()
     model, proof = resolve_target(str(path))
     module = load_proof_module(proof) if (with_script and proof is not None) else None
     with Z3Clock() as clock:
-        start = cpu()
+        start, main = cpu(), time.thread_time()
         result = verify_file(model, proof_module=module)
-        total = cpu() - start
+        total, LAST_MAIN_THREAD[0] = cpu() - start, time.thread_time() - main
     return total, clock.seconds, clock.calls, [e.status for e in result.entries] or [result.error]
+
+
+def _main_thread(z3s: float) -> str:
+    t = LAST_MAIN_THREAD[0]
+    return f"main thread {t:5.2f} s ({t / z3s:4.2f}x z3, {100 * z3s / t:4.1f}% z3)"
 
 
 def fig_intermediate() -> None:
     total, z3s, n, st = timed_verify(ROOT / "models" / "intermediate.kyx")
     print(f"intermediate (script): {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"ratio {total / z3s:5.2f}x  [{', '.join(st)}]  (goal <= 1.3x; {load()})")
+          f"ratio {total / z3s:5.2f}x; {_main_thread(z3s)}  [{', '.join(st)}]  "
+          f"(goal <= 1.3x; {load()})")
 
 
 def fig_auto() -> None:
     total, z3s, n, st = timed_verify(ROOT / "models" / "intermediate.kyx", with_script=False)
     print(f"intermediate (auto):   {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"z3 share {100 * z3s / total:5.1f}%  [{', '.join(st)}]  (goal >= 50%; {load()})")
+          f"z3 share {100 * z3s / total:5.1f}%; {_main_thread(z3s)}  [{', '.join(st)}]  "
+          f"(goal >= 50%; {load()})")
 
 
 def _child_cpu(cmd: list[str], **kw) -> tuple[float, float]:

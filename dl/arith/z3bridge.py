@@ -36,6 +36,7 @@ this way; such a question is answered ``unknown``.
 from __future__ import annotations
 
 import os
+import re
 import threading
 import time
 from dataclasses import dataclass, field
@@ -402,8 +403,16 @@ def _dump(query: _Query, text: str, rlimit: int, cap: float) -> None:
     (d / f"{name}.smt2").write_text(header + query.text + "(check-sat)\n")
 
 
+_RLIMIT_COUNT = re.compile(r"[(\s]:rlimit-count\s+(\d+)[\s)]")
+
+
 def _resources(solver) -> int:
+    """z3's "rlimit count" for the last check: read from the statistics' text (one z3 call;
+    walking the keys through the Python API costs two calls per statistic), else by key."""
     stats = solver.statistics()
+    found = _RLIMIT_COUNT.findall(z3.Z3_stats_to_string(stats.ctx.ref(), stats.stats))
+    if len(found) == 1:
+        return int(found[0])
     for key in stats.keys():
         if key == "rlimit count":
             return int(stats.get_key_value(key))
@@ -473,8 +482,7 @@ def _ask(formula: Formula, query: _Query, rlimit: int, cap: float, start: float)
     settings.asked += 1
     ctx, solver = _solvers.take()       # fresh for this question: see the module docstring
     try:
-        solver.set("rlimit", rlimit)
-        solver.set("timeout", max(1, int(cap * 1000)))
+        solver.set("rlimit", rlimit, "timeout", max(1, int(cap * 1000)))   # one z3 call
         solver.add(z3.parse_smt2_string(query.text, ctx=ctx))
         verdict = solver.check()
     except z3.Z3Exception as exc:  # e.g. interrupted, or a parser limit
@@ -503,7 +511,8 @@ def _checked_counterexample(formula, model, ctx, query: _Query, seconds: float,
     for name in query.vars:
         val = model.eval(z3.Real(f"v_{name}", ctx), model_completion=True)
         if z3.is_rational_value(val):
-            env[name] = Fraction(val.as_fraction())
+            # z3's own exact text ("-22/7"): as_fraction builds four z3 terms to say the same
+            env[name] = Fraction(z3.Z3_get_numeral_string(val.ctx_ref(), val.as_ast()))
         elif z3.is_algebraic_value(val):
             # an irrational value: try a rational point next to it (strict counterexamples
             # fill an open set); the exact check below decides whether it really is one
