@@ -102,3 +102,58 @@ def test_fresh_name_counts_from_zero_as_before():
     assert fresh_name("x", ["x", "x_0"]) == "x_1"
     assert fresh_name("x", iter(["y"])) == "x"
     assert fresh_name("x_4", {"x"}) == "x_0"
+
+
+def _recomputed(seq: Sequent) -> frozenset[str]:
+    return frozenset().union(*(all_vars(f) for f in (*seq.ante, *seq.succ)))
+
+
+@pytest.mark.parametrize("text, pos_of_box", [
+    ("[x := x + 1;] x > 0", 1),          # x renamed in the context
+    ("[x := y + 1;] x > 0", 1),          # θ does not mention x
+    ("[z := 3;] z > 0", 1),              # nothing mentions z: no old name appears
+    ("[z := z;] z > 0", 1),              # only θ mentions z
+])
+def test_assignb_eq_names_ahead_are_the_premises_names(text, pos_of_box):
+    contexts = [(), (parse_formula("x > 0"),), (parse_formula("x_0 = x"), parse_formula("q > x"))]
+    for ante in contexts:
+        goal = Sequent(ante, (parse_formula(text), parse_formula("x < 7")))
+        (premise,) = Provable.start(goal).apply(0, "assignb_eq", pos_of_box).subgoals
+        assert premise._names is not None
+        assert premise.names() == _recomputed(premise)
+
+
+def test_names_along_a_long_loop_proof_are_exact():
+    from bench.speed import loop_formula
+    from dl.tactics.auto import auto
+    from dl.tactics.core import ProofSession
+    s = ProofSession(loop_formula(30))
+    seen = []
+    original = Provable.apply
+
+    def spy(self, goal, rule, *args):
+        out = original(self, goal, rule, *args)
+        seen.extend(out.subgoals)
+        return out
+
+    Provable.apply = spy
+    try:
+        auto(s)
+    finally:
+        Provable.apply = original
+    assert s.proved
+    assert len(seen) > 60
+    for seq in seen:
+        assert seq.names() == _recomputed(seq)
+        assert fresh_name("x", seq.names()) == fresh_name("x", _recomputed(seq))
+
+
+def test_the_name_cache_is_no_constructor_argument():
+    with pytest.raises(TypeError):
+        Sequent((), (parse_formula("x > 0"),), frozenset({"x_0"}))
+    with pytest.raises(TypeError):
+        Sequent((), (parse_formula("x > 0"),), _names=frozenset())
+    s = Sequent((), (parse_formula("x > 0"),))
+    assert s == Sequent((), (parse_formula("x > 0"),))
+    s.names()
+    assert s == Sequent((), (parse_formula("x > 0"),)) and hash(s) == hash(Sequent((), (parse_formula("x > 0"),)))

@@ -45,17 +45,24 @@ def assignb_eq(goal: Sequent, pos: int):
     # the formula at pos is replaced below, so it is not renamed (renaming it would cost a
     # walk over the whole remaining program at every assignment)
     ante, succ = list(goal.ante), list(goal.succ)
+    renamed_any = x in all_vars(theta)
     for side, skip in ((ante, -pos - 1), (succ, pos - 1)):
         for i in _mentioning(side, x):      # one C-level pass over the memoised name sets
             if i != skip:
                 side[i] = rename(side[i], x, old)
+                renamed_any = True
     eq = Cmp("=", Var(x), renamed(theta))
     # the formula at pos becomes the postcondition itself, about the new value of x
     if pos > 0:
         succ[pos - 1] = f.body
-        return (Sequent(tuple(ante) + (eq,), tuple(succ)),)
-    ante[-pos - 1] = f.body
-    return (Sequent(tuple(ante) + (eq,), tuple(succ)),)
+    else:
+        ante[-pos - 1] = f.body
+    premise = Sequent(tuple(ante) + (eq,), tuple(succ))
+    # The premise's names, exactly, without a pass over it: x stays (in eq), θ's and P's
+    # names stay (in eq and P), a renamed formula trades x for old — so old is new iff
+    # something was renamed.  (A program of n assignments asks n times; tests check it.)
+    object.__setattr__(premise, "_names", names | {old} if renamed_any else names)
+    return (premise,)
 
 
 @rule

@@ -7,7 +7,7 @@ apart (``propositional``, ``quantifiers``, ``programs``, ``ode``, ``arithmetic``
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import compress, repeat
 from operator import is_
 from typing import Callable
@@ -45,6 +45,9 @@ class Sequent:
     """``ante ⊢ succ``: the conjunction of the antecedent implies the disjunction of the succedent."""
     ante: tuple[Formula, ...]
     succ: tuple[Formula, ...]
+    # every variable name in the sequent, once computed (:meth:`names`); no constructor
+    # argument, so only the kernel can fill it in ahead (``assignb_eq``, from its goal's)
+    _names: frozenset[str] | None = field(default=None, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ante", tuple(self.ante))
@@ -73,22 +76,39 @@ class Sequent:
 
     def replace(self, pos: int, *new: Formula) -> "Sequent":
         """The sequent with the formula at ``pos`` replaced by ``new`` (on the same side)."""
-        self.at(pos)
+        old = self.at(pos)
         if pos > 0:
             i = pos - 1
-            return Sequent(self.ante, self.succ[:i] + new + self.succ[i + 1:])
-        i = -pos - 1
-        return Sequent(self.ante[:i] + new + self.ante[i + 1:], self.succ)
+            out = Sequent(self.ante, self.succ[:i] + new + self.succ[i + 1:])
+        else:
+            i = -pos - 1
+            out = Sequent(self.ante[:i] + new + self.ante[i + 1:], self.succ)
+        # names carried over exactly when the new formulas name everything the old one did
+        # (``[a;b]P`` by ``[a][b]P``, ``P→Q`` by ``Q``…: most steps), else computed when asked
+        if self._names is not None:
+            added = frozenset().union(*_all_vars_each(new))
+            if all_vars(old) <= added:
+                object.__setattr__(out, "_names", self._names | added)
+        return out
 
     def add_ante(self, *fs: Formula) -> "Sequent":
-        return Sequent(self.ante + fs, self.succ)
+        return self._carry(Sequent(self.ante + fs, self.succ), fs)
 
     def add_succ(self, *fs: Formula) -> "Sequent":
-        return Sequent(self.ante, self.succ + fs)
+        return self._carry(Sequent(self.ante, self.succ + fs), fs)
+
+    def _carry(self, out: "Sequent", added: tuple[Formula, ...]) -> "Sequent":
+        """``out`` (this sequent plus ``added``) with its names, if this one's are known."""
+        if self._names is not None:
+            object.__setattr__(out, "_names", self._names.union(*_all_vars_each(added)))
+        return out
 
     def names(self) -> frozenset[str]:
         """Every variable name in the sequent (free or bound)."""
-        return frozenset().union(*_all_vars_each(self.ante), *_all_vars_each(self.succ))
+        if self._names is None:
+            object.__setattr__(self, "_names", frozenset().union(
+                *_all_vars_each(self.ante), *_all_vars_each(self.succ)))
+        return self._names
 
 
 @dataclass(frozen=True, slots=True)
