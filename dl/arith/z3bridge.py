@@ -41,6 +41,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
+from functools import lru_cache
 
 import z3
 
@@ -182,8 +183,10 @@ _SMT_BIN = {Plus: "(+ ", Minus: "(- ", Times: "(* ", Divide: "(/ ",
             And: "(and ", Or: "(or ", Imply: "(=> ", Equiv: "(= "}
 
 
+@lru_cache(maxsize=4096)
 def _smt_number(v: Fraction) -> str:
-    """An exact SMT-LIB real: ``3.0``, ``(/ 1.0 3.0)``, ``(- 2.0)``."""
+    """An exact SMT-LIB real: ``3.0``, ``(/ 1.0 3.0)``, ``(- 2.0)``.  (Memoised: the same few
+    constants recur in every obligation; equal Fractions print the same, so the key is safe.)"""
     n, d = abs(v.numerator), v.denominator
     text = f"{n}.0" if d == 1 else f"(/ {n}.0 {d}.0)"
     return f"(- {text})" if v < 0 else text
