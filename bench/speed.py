@@ -121,8 +121,14 @@ def fig_intermediate() -> None:
 
 
 def fig_auto() -> None:
-    best = _best([(*timed_verify(ROOT / "models" / "intermediate.kyx", with_script=False),
-                   LAST_MAIN_THREAD[0]) for _ in range(REPEAT)])
+    runs = [(*timed_verify(ROOT / "models" / "intermediate.kyx", with_script=False),
+             LAST_MAIN_THREAD[0]) for _ in range(REPEAT)]
+    # the first run is what a `dl verify` process pays (it imports what auto needs on first
+    # use, e.g. sympy); the best is the steady state
+    first = runs[0]
+    print(f"intermediate (auto), first run in this process: {first[0]:7.2f} s total, z3 check "
+          f"{first[1]:6.2f} s, z3 share {100 * first[1] / first[0]:5.1f}%")
+    best = _best(runs)
     (total, z3s, n, st), LAST_MAIN_THREAD[0] = best[:4], best[4]
     print(f"intermediate (auto):   {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
           f"z3 share {100 * z3s / total:5.1f}%; {_main_thread(z3s)}  [{', '.join(st)}]  "
