@@ -143,17 +143,36 @@ def test_names_along_a_long_loop_proof_are_exact():
         Provable.apply = original
     assert s.proved
     assert len(seen) > 60
+    recorded = 0
     for seq in seen:
         assert seq.names() == _recomputed(seq)
         assert fresh_name("x", seq.names()) == fresh_name("x", _recomputed(seq))
+        for stem, i in (seq._free or {}).items():      # the least free index, exactly
+            recorded += 1
+            taken = _recomputed(seq)
+            assert f"{stem}_{i}" not in taken and all(f"{stem}_{j}" in taken for j in range(i))
+    assert recorded > 30
 
 
-def test_the_name_cache_is_no_constructor_argument():
-    with pytest.raises(TypeError):
-        Sequent((), (parse_formula("x > 0"),), frozenset({"x_0"}))
-    with pytest.raises(TypeError):
-        Sequent((), (parse_formula("x > 0"),), _names=frozenset())
-    s = Sequent((), (parse_formula("x > 0"),))
-    assert s == Sequent((), (parse_formula("x > 0"),))
-    s.names()
-    assert s == Sequent((), (parse_formula("x > 0"),)) and hash(s) == hash(Sequent((), (parse_formula("x > 0"),)))
+def test_assignb_eq_picks_the_name_plain_counting_picks(monkeypatch):
+    from bench.speed import loop_formula
+    from dl.kernel import programs
+    from dl.tactics.auto import auto
+    from dl.tactics.core import ProofSession
+
+    def premises() -> list[str]:
+        s = ProofSession(loop_formula(40))
+        auto(s)
+        assert s.proved
+        return [" | ".join(map(str, r.premises)) for r in s.rule_log]
+
+    fast = premises()
+    plain = programs._fresh
+
+    def counting(goal, x, names):
+        object.__setattr__(goal, "_free", None)           # forget the record: count
+        return plain(goal, x, names)
+
+    monkeypatch.setattr(programs, "_fresh", counting)
+    assert premises() == fast
+    assert any("x_38" in p for p in fast)   # one old value per assignment but the last

@@ -37,7 +37,7 @@ def assignb_eq(goal: Sequent, pos: int):
     f = _box(goal, pos, Assign, "x:=e")
     x, theta = f.program.name, f.program.term
     names = goal.names() | all_vars(theta)
-    old = fresh_name(x, names)
+    old, stem, index = _fresh(goal, x, names)
 
     def renamed(g: Formula) -> Formula:
         return rename(g, x, old) if x in all_vars(g) else g
@@ -62,7 +62,34 @@ def assignb_eq(goal: Sequent, pos: int):
     # names stay (in eq and P), a renamed formula trades x for old — so old is new iff
     # something was renamed.  (A program of n assignments asks n times; tests check it.)
     object.__setattr__(premise, "_names", names | {old} if renamed_any else names)
+    if stem is not None and names == goal.names():
+        free = dict(goal._free or {})
+        if renamed_any:                      # stem_index is taken now: the next free one
+            index += 1
+            while f"{stem}_{index}" in names:
+                index += 1
+        free[stem] = index
+        object.__setattr__(premise, "_free", free)
     return (premise,)
+
+
+def _fresh(goal: Sequent, x: str, names: frozenset[str]) -> tuple[str, str | None, int]:
+    """``fresh_name(x, names)`` and, when it counted, its stem and index — by the goal's
+    record of the least free index where it has one (a program of n assignments would count
+    up through n names at each), checked fresh here all the same."""
+    old = None
+    stem = x.split("_")[0] if "_" in x else x
+    if stem in names or stem != x:
+        index = (goal._free or {}).get(stem) if names == goal.names() else None
+        if index is not None:
+            old = f"{stem}_{index}"
+            if old in names:                 # never trusted: freshness is checked
+                old = None
+    if old is None:
+        old = fresh_name(x, names)
+    if old == x:
+        return old, None, 0
+    return old, stem, int(old[len(stem) + 1:])
 
 
 @rule

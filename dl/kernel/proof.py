@@ -48,6 +48,9 @@ class Sequent:
     # every variable name in the sequent, once computed (:meth:`names`); no constructor
     # argument, so only the kernel can fill it in ahead (``assignb_eq``, from its goal's)
     _names: frozenset[str] | None = field(default=None, init=False, compare=False, repr=False)
+    # for some stems s, the least i with s_i not in the names (what fresh_name counts up to);
+    # kept by assignb_eq and carried where the names stay the same
+    _free: dict[str, int] | None = field(default=None, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ante", tuple(self.ante))
@@ -89,6 +92,8 @@ class Sequent:
             added = frozenset().union(*_all_vars_each(new))
             if all_vars(old) <= added:
                 object.__setattr__(out, "_names", self._names | added)
+                if self._free is not None and added <= self._names:     # the same names
+                    object.__setattr__(out, "_free", self._free)
         return out
 
     def add_ante(self, *fs: Formula) -> "Sequent":
