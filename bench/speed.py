@@ -241,10 +241,36 @@ def largest_archive() -> Path:
     return max(files, key=lambda p: p.stat().st_size)
 
 
+_PEAK_PROBE = """\
+import atexit, runpy, sys
+out = sys.argv.pop(1)
+
+def peak():
+    # VmHWM: this process's own peak resident set (the rusage of a child would start from
+    # the parent's size at fork, since Linux keeps the high-water mark across exec)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            open(out, "w").write(line.split()[1])
+
+atexit.register(peak)
+sys.argv = sys.argv[1:]
+runpy.run_path(sys.argv[0], run_name="__main__")
+"""
+
+
+def _peak_mb(args: list[str]) -> tuple[float, float]:
+    """(CPU seconds, peak resident MB) of ``cli.py args`` in a child process."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "peak"
+        secs, _ = _child_cpu([PY, "-c", _PEAK_PROBE, str(out), str(ROOT / "cli.py"), *args])
+        kb = float(out.read_text()) if out.exists() else float("nan")
+    return secs, kb / 1024
+
+
 def fig_memory() -> None:
     big = largest_archive()
-    secs, rss = _run_rss([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", str(big)])
-    secs2, rss2 = _run_rss([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", "--all"])
+    secs, rss = _peak_mb(["verify", "-q", "--no-cache", str(big)])
+    secs2, rss2 = _peak_mb(["verify", "-q", "--no-cache", "--all"])
     print(f"memory: peak {rss2:6.1f} MB for verify --all ({secs2:5.1f} s), "
           f"{rss:6.1f} MB for the largest archive {big.relative_to(ROOT)} ({secs:5.1f} s)  ({load()})")
 
