@@ -121,8 +121,11 @@ def darboux_cofactor(p: Term, ode: ODE) -> Term | None:
     # cannot make polynomial either: no cofactor
     if not (poly.is_polynomial(ps) and poly.is_polynomial(dp)):
         return None
-    q = poly.exact_quotient(dp, ps)
-    return None if q is None else poly.to_term(q)
+    if poly.exact_quotient(dp, ps) is None:
+        return None
+    # a cofactor exists: sympy writes it, so the term handed to dbx (and the obligations
+    # z3 is asked) are exactly what they were before this normal form existed
+    return _darboux_cofactor_sympy(p, ode)
 
 
 def _darboux_cofactor_sympy(p: Term, ode: ODE) -> Term | None:
@@ -153,8 +156,10 @@ def polynomial_solution(ode: ODE, clock: str, initial: dict[str, str]) -> dict[s
     Returns None if the system is not of that triangular form.  Polynomial right-hand sides
     are integrated in :mod:`dl.arith.poly` (no sympy import); anything else goes to sympy."""
     solution = _polynomial_solution_poly(ode, clock, initial)
-    if solution is not NotImplemented:
-        return solution
+    if solution is None:
+        return None
+    # solvable (or undecided here): sympy writes the solution, so the cuts and the
+    # obligations z3 is asked are exactly what they were before this normal form existed
     return _polynomial_solution_sympy(ode, clock, initial)
 
 
