@@ -3,7 +3,8 @@
     .venv/bin/python bench/speed.py            # every figure
     .venv/bin/python bench/speed.py loop ode   # only some (names below)
 
-Figures (absolute times are noisy on a shared machine; the ratios are what counts):
+Figures (CPU seconds, of this process or of the child; absolute times are noisy on a shared
+machine, the ratios are what counts, and the load average is printed with each):
 
   intermediate  in-process ``verify intermediate`` (proof script, no cache): total time and the
                 sum of z3's own ``check`` time; goal ratio <= 1.3
@@ -35,8 +36,19 @@ sys.path.insert(0, str(ROOT))
 PY = sys.executable
 
 
+def cpu() -> float:
+    """CPU seconds of this process (all threads): on a machine shared with other jobs, wall
+    time measures the neighbours as much as us."""
+    return time.process_time()
+
+
+def load() -> str:
+    return f"load {os.getloadavg()[0]:.1f}"
+
+
 class Z3Clock:
-    """Sums the wall time spent inside ``z3.Solver.check`` (z3's own solving time)."""
+    """Sums the CPU time spent inside ``z3.Solver.check`` (z3's own solving time), measured
+    on the calling thread, which is where z3 solves."""
 
     def __init__(self):
         import z3
@@ -49,11 +61,11 @@ class Z3Clock:
         clock = self
 
         def check(solver, *args):
-            start = time.perf_counter()
+            start = time.thread_time()
             try:
                 return original(solver, *args)
             finally:
-                clock.seconds += time.perf_counter() - start
+                clock.seconds += time.thread_time() - start
                 clock.calls += 1
 
         self.z3.Solver.check = check
@@ -68,38 +80,71 @@ def _no_cache():
     z3bridge.configure(cache=None, dump_dir=None)
 
 
+#: CPU seconds of the main thread in the last timed_verify (without the helper thread that
+#: makes the next z3 context while z3 solves: that work runs on the other core)
+LAST_MAIN_THREAD = [0.0]
+
+
 def timed_verify(path: Path, with_script: bool = True) -> tuple[float, float, int, list[str]]:
-    """(total seconds, z3 check seconds, z3 calls, statuses) of one in-process verify_file."""
+    """(total CPU seconds, z3 check seconds, z3 calls, statuses) of one in-process verify_file."""
     from dl.verify import load_proof_module, resolve_target, verify_file
     _no_cache()
     model, proof = resolve_target(str(path))
     module = load_proof_module(proof) if (with_script and proof is not None) else None
     with Z3Clock() as clock:
-        start = time.perf_counter()
+        start, main = cpu(), time.thread_time()
         result = verify_file(model, proof_module=module)
-        total = time.perf_counter() - start
+        total, LAST_MAIN_THREAD[0] = cpu() - start, time.thread_time() - main
     return total, clock.seconds, clock.calls, [e.status for e in result.entries] or [result.error]
 
 
+def _main_thread(z3s: float) -> str:
+    t = LAST_MAIN_THREAD[0]
+    return f"main thread {t:5.2f} s ({t / z3s:4.2f}x z3, {100 * z3s / t:4.1f}% z3)"
+
+
+REPEAT = 3      # in-process figures: the run with the least CPU time of this many
+
+
+def _best(runs):
+    """The run with the least total CPU time (the least disturbed by the neighbours)."""
+    return min(runs, key=lambda r: r[0])
+
+
 def fig_intermediate() -> None:
-    total, z3s, n, st = timed_verify(ROOT / "models" / "intermediate.kyx")
+    best = _best([(*timed_verify(ROOT / "models" / "intermediate.kyx"), LAST_MAIN_THREAD[0])
+                  for _ in range(REPEAT)])
+    (total, z3s, n, st), LAST_MAIN_THREAD[0] = best[:4], best[4]
     print(f"intermediate (script): {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"ratio {total / z3s:5.2f}x  [{', '.join(st)}]  (goal <= 1.3x)")
+          f"ratio {total / z3s:5.2f}x; {_main_thread(z3s)}  [{', '.join(st)}]  "
+          f"(goal <= 1.3x; {load()})")
 
 
 def fig_auto() -> None:
-    total, z3s, n, st = timed_verify(ROOT / "models" / "intermediate.kyx", with_script=False)
+    runs = [(*timed_verify(ROOT / "models" / "intermediate.kyx", with_script=False),
+             LAST_MAIN_THREAD[0]) for _ in range(REPEAT)]
+    # the first run is what a `dl verify` process pays (it imports what auto needs on first
+    # use, e.g. sympy); the best is the steady state
+    first = runs[0]
+    print(f"intermediate (auto), first run in this process: {first[0]:7.2f} s total, z3 check "
+          f"{first[1]:6.2f} s, z3 share {100 * first[1] / first[0]:5.1f}%")
+    best = _best(runs)
+    (total, z3s, n, st), LAST_MAIN_THREAD[0] = best[:4], best[4]
     print(f"intermediate (auto):   {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"z3 share {100 * z3s / total:5.1f}%  [{', '.join(st)}]  (goal >= 50%)")
+          f"z3 share {100 * z3s / total:5.1f}%; {_main_thread(z3s)}  [{', '.join(st)}]  "
+          f"(goal >= 50%; {load()})")
+
+
+def _child_cpu(cmd: list[str], **kw) -> tuple[float, float]:
+    """(CPU seconds, peak resident MB) of one child process (user + system time)."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **kw)
+    _, _, usage = os.wait4(proc.pid, 0)
+    return usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
 
 
 def _wall(cmd: list[str], repeat: int = 5, **kw) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, **kw)
-        best = min(best, time.perf_counter() - start)
-    return best
+    """The least CPU time of ``repeat`` runs of a child process (the name is historical)."""
+    return min(_child_cpu(cmd, **kw)[0] for _ in range(repeat))
 
 
 TRIVIAL = """ArchiveEntry "trivial"
@@ -124,15 +169,12 @@ def fig_startup() -> None:
                              cwd=ROOT).stdout
     sympy = "imports sympy" if "SYMPY" in out.replace("NOSYMPY", "") else "no sympy"
     print(f"startup: import z3 {base:5.2f} s; dl --help {helpt:5.2f} s ({helpt / base:4.2f}x); "
-          f"dl verify trivial {verify:5.2f} s ({verify / base:4.2f}x), {sympy}  (goal <= 1.3x)")
+          f"dl verify trivial {verify:5.2f} s ({verify / base:4.2f}x), {sympy}  (goal <= 1.3x; {load()})")
 
 
 def _run_rss(cmd: list[str], **kw) -> tuple[float, float]:
-    """(wall seconds, peak resident MB) of one child process."""
-    start = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **kw)
-    _, _, usage = os.wait4(proc.pid, 0)
-    return time.perf_counter() - start, usage.ru_maxrss / 1024
+    """(CPU seconds, peak resident MB) of one child process."""
+    return _child_cpu(cmd, **kw)
 
 
 def fig_warm() -> None:
@@ -141,7 +183,7 @@ def fig_warm() -> None:
         cold, rss = _run_rss(cmd)
         warm, _ = _run_rss(cmd)
     print(f"verify --all: cold {cold:6.2f} s, warm {warm:6.2f} s, ratio {warm / cold:4.2f}  "
-          f"(goal <= 0.15); peak memory cold {rss:6.1f} MB")
+          f"(goal <= 0.15); peak memory cold {rss:6.1f} MB  ({load()})")
 
 
 def loop_formula(n: int):
@@ -167,20 +209,20 @@ def timed_auto(formula) -> tuple[float, float, bool]:
     from dl.tactics.core import ProofSession
     _no_cache()
     with Z3Clock() as clock:
-        start = time.perf_counter()
+        start = cpu()
         s = ProofSession(formula)
         auto(s)
-        total = time.perf_counter() - start
+        total = cpu() - start
     return total, clock.seconds, s.proved
 
 
 def _growth(name: str, build, sizes) -> None:
     rows = []
     for n in sizes:
-        total, z3s, proved = timed_auto(build(n))
+        total, z3s, proved = _best([timed_auto(build(n)) for _ in range(REPEAT)])
         rows.append((n, total, z3s, proved))
         print(f"{name} n={n:4d}: {total:7.2f} s, z3 {100 * z3s / total:5.1f}%, "
-              f"{'proved' if proved else 'NOT proved'}")
+              f"{'proved' if proved else 'NOT proved'}  ({load()})")
     (n1, t1, _, _), (n2, t2, z2, _) = rows[-2], rows[-1]
     print(f"{name}: t({n2})/t({n1}) = {t2 / t1:4.2f} (goal <= 2.2), z3 at n={n2}: "
           f"{100 * z2 / t2:4.1f}% (goal >= 30%)")
@@ -199,12 +241,38 @@ def largest_archive() -> Path:
     return max(files, key=lambda p: p.stat().st_size)
 
 
+_PEAK_PROBE = """\
+import atexit, runpy, sys
+out = sys.argv.pop(1)
+
+def peak():
+    # VmHWM: this process's own peak resident set (the rusage of a child would start from
+    # the parent's size at fork, since Linux keeps the high-water mark across exec)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            open(out, "w").write(line.split()[1])
+
+atexit.register(peak)
+sys.argv = sys.argv[1:]
+runpy.run_path(sys.argv[0], run_name="__main__")
+"""
+
+
+def _peak_mb(args: list[str]) -> tuple[float, float]:
+    """(CPU seconds, peak resident MB) of ``cli.py args`` in a child process."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "peak"
+        secs, _ = _child_cpu([PY, "-c", _PEAK_PROBE, str(out), str(ROOT / "cli.py"), *args])
+        kb = float(out.read_text()) if out.exists() else float("nan")
+    return secs, kb / 1024
+
+
 def fig_memory() -> None:
     big = largest_archive()
-    secs, rss = _run_rss([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", str(big)])
-    secs2, rss2 = _run_rss([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", "--all"])
+    secs, rss = _peak_mb(["verify", "-q", "--no-cache", str(big)])
+    secs2, rss2 = _peak_mb(["verify", "-q", "--no-cache", "--all"])
     print(f"memory: peak {rss2:6.1f} MB for verify --all ({secs2:5.1f} s), "
-          f"{rss:6.1f} MB for the largest archive {big.relative_to(ROOT)} ({secs:5.1f} s)")
+          f"{rss:6.1f} MB for the largest archive {big.relative_to(ROOT)} ({secs:5.1f} s)  ({load()})")
 
 
 FIGURES = {"intermediate": fig_intermediate, "auto": fig_auto, "startup": fig_startup,

@@ -7,12 +7,23 @@ apart (``propositional``, ``quantifiers``, ``programs``, ``ode``, ``arithmetic``
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from itertools import compress, repeat
+from operator import is_
 from typing import Callable
 
+from dl import syntax as _syntax
 from dl.arith import z3bridge
 from dl.semantics import SubstitutionClash, all_vars, free_vars
 from dl.syntax import Box, Formula, is_node
+
+# The formula classes of dl.syntax: a sequent checks its formulas' types against this set in
+# one C-level pass (``issuperset(map(type, ...))``) and only on a miss walks them one by one
+# with the full check, which then raises — so a step costs the same however large the
+# antecedent has grown (a loop body of n assignments leaves n equations in it).
+_FORMULA_TYPES = frozenset(
+    c for c in vars(_syntax).values()
+    if isinstance(c, type) and issubclass(c, Formula) and c.__module__ == _syntax.__name__)
 
 
 class RuleError(ValueError):
@@ -34,10 +45,19 @@ class Sequent:
     """``ante ⊢ succ``: the conjunction of the antecedent implies the disjunction of the succedent."""
     ante: tuple[Formula, ...]
     succ: tuple[Formula, ...]
+    # every variable name in the sequent, once computed (:meth:`names`); no constructor
+    # argument, so only the kernel can fill it in ahead (``assignb_eq``, from its goal's)
+    _names: frozenset[str] | None = field(default=None, init=False, compare=False, repr=False)
+    # for some stems s, the least i with s_i not in the names (what fresh_name counts up to);
+    # kept by assignb_eq and carried where the names stay the same
+    _free: dict[str, int] | None = field(default=None, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ante", tuple(self.ante))
         object.__setattr__(self, "succ", tuple(self.succ))
+        if _FORMULA_TYPES.issuperset(map(type, self.ante)) and \
+                _FORMULA_TYPES.issuperset(map(type, self.succ)):
+            return
         for f in (*self.ante, *self.succ):
             if not isinstance(f, Formula) or not is_node(f):
                 raise TypeError(f"a sequent holds dl.syntax formulas, not {f!r}")
@@ -59,24 +79,41 @@ class Sequent:
 
     def replace(self, pos: int, *new: Formula) -> "Sequent":
         """The sequent with the formula at ``pos`` replaced by ``new`` (on the same side)."""
-        self.at(pos)
+        old = self.at(pos)
         if pos > 0:
             i = pos - 1
-            return Sequent(self.ante, self.succ[:i] + new + self.succ[i + 1:])
-        i = -pos - 1
-        return Sequent(self.ante[:i] + new + self.ante[i + 1:], self.succ)
+            out = Sequent(self.ante, self.succ[:i] + new + self.succ[i + 1:])
+        else:
+            i = -pos - 1
+            out = Sequent(self.ante[:i] + new + self.ante[i + 1:], self.succ)
+        # names carried over exactly when the new formulas name everything the old one did
+        # (``[a;b]P`` by ``[a][b]P``, ``P→Q`` by ``Q``…: most steps), else computed when asked
+        if self._names is not None:
+            added = frozenset().union(*_all_vars_each(new))
+            if all_vars(old) <= added:
+                object.__setattr__(out, "_names", self._names | added)
+                if self._free is not None and added <= self._names:     # the same names
+                    object.__setattr__(out, "_free", self._free)
+        return out
 
     def add_ante(self, *fs: Formula) -> "Sequent":
-        return Sequent(self.ante + fs, self.succ)
+        return self._carry(Sequent(self.ante + fs, self.succ), fs)
 
     def add_succ(self, *fs: Formula) -> "Sequent":
-        return Sequent(self.ante, self.succ + fs)
+        return self._carry(Sequent(self.ante, self.succ + fs), fs)
+
+    def _carry(self, out: "Sequent", added: tuple[Formula, ...]) -> "Sequent":
+        """``out`` (this sequent plus ``added``) with its names, if this one's are known."""
+        if self._names is not None:
+            object.__setattr__(out, "_names", self._names.union(*_all_vars_each(added)))
+        return out
 
     def names(self) -> frozenset[str]:
-        out: set[str] = set()
-        for f in (*self.ante, *self.succ):
-            out |= all_vars(f)
-        return frozenset(out)
+        """Every variable name in the sequent (free or bound)."""
+        if self._names is None:
+            object.__setattr__(self, "_names", frozenset().union(
+                *_all_vars_each(self.ante), *_all_vars_each(self.succ)))
+        return self._names
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,6 +249,19 @@ def rule(fn: Callable) -> Callable:
 
 
 # ───────────────────────────── helpers ─────────────────────────────
+
+def _all_vars_each(fs: tuple[Formula, ...]) -> list[frozenset[str]]:
+    """``[all_vars(f) for f in fs]``, read from the nodes' memo in C-level passes, with a call
+    only for the formulas not seen before (a step changes one or two formulas of a sequent)."""
+    avs = list(map(getattr, fs, repeat("_av"), repeat(None)))
+    for i in compress(range(len(avs)), map(is_, avs, repeat(None))):
+        avs[i] = all_vars(fs[i])          # a formula new in this step: computed and memoised
+    return avs
+
+
+def _mentioning(fs: tuple[Formula, ...], x: str) -> list[int]:
+    """The positions in ``fs`` of the formulas in which the name ``x`` occurs."""
+    return list(compress(range(len(fs)), map(frozenset.__contains__, _all_vars_each(fs), repeat(x))))
 
 def _expect(f: Formula, kind, pos: int, what: str):
     if not isinstance(f, kind):
