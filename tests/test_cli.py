@@ -80,7 +80,8 @@ def test_json_shape(tmp_path):
                      "--json", str(out), "-q"])
     assert code == 1
     data = validate_report(json.loads(out.read_text()))
-    assert set(data) == {"schema_version", "file", "entries"}
+    assert set(data) == {"schema_version", "plan", "file", "entries"}
+    assert data["plan"]["shard"] == [1, 1] and data["plan"]["entries"] == 2
     assert data["schema_version"] == 1
     for i, e in enumerate(data["entries"]):
         assert set(e) == {"index", "name", "status", "seconds", "message", "method",
@@ -141,4 +142,6 @@ def test_an_empty_shard_still_writes_a_valid_report(tmp_path, capsys):
     model = write(tmp_path, VALID)
     assert cli.main(["verify", str(model), "--shard", "2/2", "--json", "--no-cache"]) == 0
     doc = validate_report(json.loads(capsys.readouterr().out))
-    assert doc == {"schema_version": 1, "files": []}
+    # no entry of its own, but the plan it is a shard of: merging it alone is refused
+    assert {k: v for k, v in doc.items() if k != "plan"} == {"schema_version": 1, "files": []}
+    assert doc["plan"]["shard"] == [2, 2] and doc["plan"]["entries"] == 1

@@ -23,22 +23,20 @@ def test_numeral_text_is_as_fraction():
 
 
 def test_counterexamples_are_the_models_values():
+    # The values read from z3's numeral text must be a model of the negated obligation: every
+    # variable given, exact rationals, and the formula false there.  (Comparing with a second
+    # solve in z3's global context was flaky: that context's state depends on the tests that
+    # ran before in the same worker, and z3 may then pick another model.)
+    from dl.arith.exact import eval_formula
     for text in ("x^2 < 2 -> x < 1", "x*y > 0 -> x + y > 3", "x/3 = y -> y < 1/7",
                  "a > b & b > c -> a < c + 1"):
         f = parse_formula(text)
         ans = z3bridge.decide(f, timeout=5)
         assert ans.status == "invalid", text
         q = z3bridge._Query(f)
-        s = z3.Solver()
-        s.set("random_seed", 0)
-        s.add(z3.parse_smt2_string(q.text))
-        assert s.check() == z3.sat
-        m = s.model()
-        slow = {}
-        for name in q.vars:
-            v = m.eval(z3.Real(f"v_{name}"), model_completion=True)
-            slow[name] = z3bridge._show(v.as_fraction())
-        assert ans.counterexample == dict(sorted(slow.items())), text
+        assert set(ans.counterexample) == set(q.vars), text
+        env = {name: Fraction(value) for name, value in ans.counterexample.items()}
+        assert eval_formula(f, env) is False, (text, env)
 
 
 def test_resource_count_from_text_is_the_keyed_statistic():
