@@ -24,7 +24,7 @@ from fractions import Fraction
 from dl.syntax import (
     And, Apply, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, DiffVar, Differential,
     Divide, Equiv, Exists, FalseF, Forall, Formula, Imply, Loop, Minus, Neg, Not, Number, ODE, Or,
-    Plus, Power, PredApply, Program, ProgramSymbol, Term, Test, Times, TrueF, Var,
+    Plus, Power, PredApply, Program, ProgramSymbol, Term, Test, Times, TrueF, Var, memoised,
 )
 
 __all__ = ["pretty", "pretty_term", "pretty_formula", "pretty_program", "format_number"]
@@ -131,13 +131,7 @@ def _left_chain(t: Term, classes: tuple, prec: int) -> str:
 
 
 def pretty_term(t: Term) -> str:
-    try:
-        return t._pp
-    except AttributeError:
-        pass
-    text = _pretty_term(t)
-    object.__setattr__(t, "_pp", text)
-    return text
+    return memoised(t, "_pp", _pretty_term)
 
 
 def _pretty_term(t: Term) -> str:
@@ -199,13 +193,7 @@ _RIGHT_CHAINS = {And: (And, _F_AND, " & "), Or: (Or, _F_OR, " | "), Imply: (Impl
 
 
 def pretty_formula(f: Formula) -> str:
-    try:
-        return f._pp
-    except AttributeError:
-        pass
-    text = _pretty_formula(f)
-    object.__setattr__(f, "_pp", text)
-    return text
+    return memoised(f, "_pp", _pretty_formula)
 
 
 def _pretty_formula(f: Formula) -> str:
@@ -261,13 +249,7 @@ def _choice_level(p: Program) -> str:
 
 
 def pretty_program(p: Program) -> str:
-    try:
-        return p._pp
-    except AttributeError:
-        pass
-    text = _pretty_program(p)
-    object.__setattr__(p, "_pp", text)
-    return text
+    return memoised(p, "_pp", _pretty_program)
 
 
 def _pretty_program(p: Program) -> str:

@@ -24,6 +24,7 @@ from dl.syntax import (
     Apply, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, DiffVar, Differential,
     Divide, Equiv, Exists, Expr, FalseF, Forall, Formula, Imply, Loop, Minus, Neg, Not, Number,
     ODE, Or, Plus, Power, PredApply, Program, ProgramSymbol, Term, Test, Times, TrueF, Var,
+    memoised,
 )
 
 __all__ = [
@@ -331,22 +332,12 @@ def _children(e: Expr) -> tuple[Expr, ...]:
     _unknown(e)
 
 
-def _memoised(e: Expr, slot: str, compute):
-    """``compute(e)``, kept in the node's cache slot (nodes are immutable, so it never
-    goes stale)."""
-    known = getattr(e, slot, None)
-    if known is None:
-        known = compute(e)
-        object.__setattr__(e, slot, known)
-    return known
-
-
 def mentions_differential(e: Expr) -> bool:
     """Does ``e`` contain a differential symbol ``x'`` or a differential ``(t)'``?
 
     (The primes of an ODE's own left-hand sides are implicit and do not count.)  Iterative,
     left to right; memoised on the node."""
-    return _memoised(e, "_md", _mentions_differential)
+    return memoised(e, "_md", _mentions_differential)
 
 
 def _mentions_differential(e: Expr) -> bool:
@@ -364,7 +355,7 @@ def is_first_order(e: Formula) -> bool:
 
     Iterative, left to right (as ``and`` would evaluate the recursive definition); memoised
     on the node."""
-    return _memoised(e, "_fo", _is_first_order)
+    return memoised(e, "_fo", _is_first_order)
 
 
 def _is_first_order(e: Formula) -> bool:

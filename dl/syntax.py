@@ -59,6 +59,17 @@ def _check(kind: type, value: object, what: str) -> None:
         raise SyntaxInvariantError(f"{what} must be a node of dl.syntax, not {type(value).__name__}")
 
 
+def memoised(e: "Expr", slot: str, compute):
+    """``compute(e)``, kept in the node's cache slot ``slot`` (one of ``Expr.__slots__``);
+    nodes are immutable, so it never goes stale.  ``dl.semantics`` and ``dl.printer`` keep
+    their per-node results this way."""
+    known = getattr(e, slot, None)
+    if known is None:
+        known = compute(e)
+        object.__setattr__(e, slot, known)
+    return known
+
+
 def is_node(value: object) -> bool:
     """Is ``value`` one of this module's own syntax nodes (not a subclass from elsewhere)?"""
     return isinstance(value, Expr) and type(value).__module__ == __name__
