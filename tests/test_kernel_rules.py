@@ -65,6 +65,8 @@ ACCEPT = [
     ("close_false", S(["x>0", "false"], ["x<0"]), (-2,), ()),
     ("hide", S(["x>0", "y>0"], ["z>0"]), (-1,), (S(["y>0"], ["z>0"]),)),
     ("hide", S(["x>0", "y>0"], ["z>0", "w>0"]), (2,), (S(["x>0", "y>0"], ["z>0"]),)),
+    ("weaken", S(["x>0", "y>0", "u>0"], ["z>0", "w>0"]), ((-3, -1), (2,)),
+     (S(["x>0", "u>0"], ["w>0"]),)),
     ("cut", S(["x>0"], ["y>0"]), (F("z>0"),),
      (S(["x>0"], ["y>0", "z>0"]), S(["x>0", "z>0"], ["y>0"]))),
     ("ghost", S(["x>0"], ["x+1>0"]), ("z", T("x+1")), (S(["x>0", "z=x+1"], ["x+1>0"]),)),
@@ -190,6 +192,7 @@ REFUSE = [
     ("close_false", S([], ["false"]), (1,)),                          # false on the right
     ("hide", S(["x>0"], ["y>0"]), (2,)),
     ("hide", S(["x>0"], ["y>0"]), (0,)),
+    ("weaken", S(["x>0"], ["y>0"]), ((-2,), (1,))),                 # no such position
     ("cut", S(["x>0"], ["y>0"]), (T("x"),)),                          # a term is no formula
     ("ghost", S(["x>0"], ["y>0"]), ("x", T("1"))),                    # x occurs
     ("ghost", S(["x>0"], ["y>0"]), ("z", T("z+1"))),                  # z occurs in the value
@@ -782,13 +785,16 @@ def _candidate_args(rule: str, seq: Sequent):
         return [(p, "y", a, b) for p in pos for a in _TERMS[:3] for b in _TERMS[:2]]
     if rule == "dropODE":
         return [(p, (v,)) for p in pos for v in ("x", "y")]
+    if rule == "weaken":     # drop one formula, as hide does (more would only widen the search)
+        return [(tuple(a for a in pos if a < 0 and a != p),
+                 tuple(s for s in pos if s > 0 and s != p)) for p in pos]
     if rule == "qe":
         return [(2.0,)]
     return [(p,) for p in pos]
 
 
 _KNOWN_ARGS = {"close", "cut", "ghost", "allL", "existsR", "existsR_assign", "dbx", "monotone",
-               "loop", "dC", "dG", "qe"}
+               "loop", "dC", "dG", "qe", "weaken"}
 
 
 def _min_steps(seq: Sequent, budget: int, memo: dict) -> int | None:

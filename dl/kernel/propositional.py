@@ -54,6 +54,42 @@ def hide(goal: Sequent, pos: int):
     return (goal.replace(pos),)
 
 
+def _kept(positions, side: tuple[Formula, ...], sign: int, what: str) -> tuple[Formula, ...]:
+    """The formulas of ``side`` at ``positions`` (sign -1: antecedent positions -1, -2, …;
+    +1: succedent positions 1, 2, …), in the sequent's order."""
+    # a tuple, not a list: the arguments are recorded in the proof's steps and must not
+    # change after the rule has checked them
+    if not isinstance(positions, tuple):
+        raise RuleError(f"weaken: the kept {what} positions are a tuple of positions")
+    seen = set()
+    for p in positions:
+        if type(p) is not int:             # bool is an int subclass; True is no position
+            raise RuleError(f"weaken: {p!r} is not a position")
+        if p * sign <= 0 or p * sign > len(side):
+            raise RuleError(f"weaken: no {what} formula at position {p} in a sequent with "
+                            f"{len(side)} {what} formulas")
+        if p in seen:
+            raise RuleError(f"weaken: position {p} is listed twice")
+        seen.add(p)
+    return tuple(side[i] for i in sorted(p * sign - 1 for p in positions))
+
+
+@rule
+def weaken(goal: Sequent, keep_ante: tuple[int, ...], keep_succ: tuple[int, ...]):
+    """Weakening to a sub-sequent in one step: keep only the formulas at the listed positions.
+    ```
+         Γ' ⊢ Δ'
+      ───────────── (W)    Γ' ⊆ Γ, Δ' ⊆ Δ: the formulas at the antecedent positions
+         Γ ⊢ Δ             ``keep_ante`` (-1, -2, …) and the succedent positions ``keep_succ``
+                           (1, 2, …), each listed once, in their order in Γ and Δ
+    ```
+    The same as one ``hide`` (WL / WR) for each formula left out; one step instead of one
+    per formula, each of which built a new sequent (quadratic in the context's size)."""
+    ante = _kept(keep_ante, goal.ante, -1, "antecedent")
+    succ = _kept(keep_succ, goal.succ, 1, "succedent")
+    return (Sequent(ante, succ),)
+
+
 @rule
 def cut(goal: Sequent, c: Formula):
     """```
