@@ -149,10 +149,14 @@ def _obligation_text(seq) -> str:
     return text
 
 
+# weakening steps: one formula at a time (hide) or down to a sub-sequent at once (weaken)
+_WEAKENING = frozenset({"hide", "weaken"})
+
+
 def _chain_end(node: PNode) -> PNode | None:
-    """Follow weakening (hide) steps; the qe node or open leaf at the end, if that is all."""
+    """Follow weakening steps (hide, weaken); the qe node or open leaf at the end, if any."""
     n = node
-    while n.app is not None and n.app.rule == "hide":
+    while n.app is not None and n.app.rule in _WEAKENING:
         n = n.children[0]
     if n.app is None or n.app.rule in ("qe", "close", "close_true", "close_false"):
         return n
@@ -511,15 +515,15 @@ class _Builder:
         self.n_obl += 1
         facts = None
         end = node
-        if node.app is not None and node.app.rule == "hide":
+        if node.app is not None and node.app.rule in _WEAKENING:
             end = _chain_end(node) or node
-        if node.parent is not None and node.app is not None and node.app.rule == "hide":
+        if node.parent is not None and node.app is not None and node.app.rule in _WEAKENING:
             facts = list(end.seq.ante)
         if node.app is not None and node.app.rule in ("close", "close_true", "close_false"):
             self.note_rule(node.app.rule)
             return Obl(title, None, note=f"closed by {node.app.rule} (the goal is among the facts)",
                        anchor=f"o{self.n_obl}")
-        if end.app is not None and end.app.rule == "hide":
+        if end.app is not None and end.app.rule in _WEAKENING:
             end = _chain_end(end) or end
         o = end.obligation
         if end.app is not None:

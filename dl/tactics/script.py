@@ -125,7 +125,10 @@ def ghost(s: ProofSession, g: int, name: str, value: Term | str, why: str = "") 
 
 
 def _hide_all_but(s: ProofSession, g: int, keep_ante, keep_succ) -> int:
-    """Weaken a goal down to the listed formulas (sound; keeps z3's question small)."""
+    """Weaken a goal down to the listed formulas (sound; keeps z3's question small).
+
+    One kernel ``weaken`` step (every copy of a listed formula stays, in its place); one
+    ``hide`` per dropped formula cost a new sequent each, quadratic in the context's size."""
     # membership by hash (structural, as ==): a list scan compared every pair of formulas
     seq = s.sequent(g)
     present = set(seq.ante)
@@ -133,13 +136,11 @@ def _hide_all_but(s: ProofSession, g: int, keep_ante, keep_succ) -> int:
         if f not in present:
             raise TacticFailed(f"lemma: the fact {f} is not in the context")
     keep_ante, keep_succ = set(keep_ante), set(keep_succ)
-    for i in reversed(range(len(seq.succ))):
-        if seq.succ[i] not in keep_succ:
-            (g,) = s.apply(g, "hide", i + 1)
-    seq = s.sequent(g)
-    for i in reversed(range(len(seq.ante))):
-        if seq.ante[i] not in keep_ante:
-            (g,) = s.apply(g, "hide", -(i + 1))
+    ante = tuple(-(i + 1) for i, f in enumerate(seq.ante) if f in keep_ante)
+    succ = tuple(i + 1 for i, f in enumerate(seq.succ) if f in keep_succ)
+    if len(ante) == len(seq.ante) and len(succ) == len(seq.succ):
+        return g                          # nothing to drop: no step (as before, no hide)
+    (g,) = s.apply(g, "weaken", ante, succ)
     return g
 
 
