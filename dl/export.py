@@ -2,15 +2,21 @@
 
 The tactic is generated from the kernel proof that ``dl verify`` builds: the recorded rule
 applications are rebuilt into a proof tree and each rule is written under its KeYmaera X
-name.  Rules of our kernel with no KeYmaera X counterpart are written as a comment followed
-by ``auto`` for that branch.  KeYmaera X is not available on this machine, so the generated
-tactic has not been run there; it is a faithful transcript of our proof, not a certified
-KeYmaera X proof.
+name.  A rule of our kernel with no KeYmaera X tactic of exactly its meaning (``CE``,
+``CMon``, most ``dropODE`` steps, …) is never written under a name KeYmaera X could read as
+something else: its branch is a comment naming the step, followed by ``auto``, and
+:func:`export_model` lists every such step (on stderr from ``dl export``).  ``weaken`` is
+written as the ``hideL``/``hideR`` steps it stands for.  KeYmaera X is not available on this
+machine, so the generated tactic has not been run there; it is a faithful transcript of our
+proof, not a certified KeYmaera X proof.  Positions are our kernel's (KeYmaera X orders a
+sequent differently after some propositional steps; our own interpreter reads them so).
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from dl.parse import TacticText, parse_archive, write_entry
 from dl.kernel import Provable
@@ -23,7 +29,22 @@ from dl.tactics.core import ProofSession
 PREMISES = {
     "close": 0, "close_true": 0, "close_false": 0, "qe": 0,
     "andR": 2, "orL": 2, "implyL": 2, "equivL": 2, "equivR": 2, "cut": 2, "dC": 2, "dI": 2,
-    "dbx": 2, "barrier": 2, "monotone": 2, "loop": 3,
+    "dbx": 2, "barrier": 2, "monotone": 2, "loop": 3, "CE": 2, "CMon": 2,
+}
+
+# kernel rules written under their own name: KeYmaera X has a tactic of that name with the
+# same premises (the others are in _tactic's table, or are not KeYmaera X tactics at all)
+SAME_NAME = frozenset({
+    "notL", "notR", "andL", "andR", "orL", "orR", "implyL", "implyR", "equivL", "equivR",
+    "allR", "existsL", "composeb", "choiceb", "testb", "randomb", "assignb", "dW",
+})
+
+# why a kernel rule is not written as a KeYmaera X tactic (the branch becomes `auto`)
+NOT_KEYMAERA_X = {
+    "CE": "KeYmaera X's CE/CMon work on an equivalence or implication C{A} <-> C{B} with the "
+          "context hidden, and CEat takes a proved fact, not a formula",
+    "CMon": "KeYmaera X's CMon works on an implication C{A} -> C{B} with the context hidden",
+    "dropODE": "KeYmaera X's dGi drops only the left-most equations of an ODE",
 }
 
 # KeYmaera X branch labels, in our kernel's premise order (the tactic is written in KeYmaera X's
@@ -36,15 +57,25 @@ class Node:
     rule: str = ""
     args: tuple = ()
     children: list["Node"] = field(default_factory=list)
+    goal: object = None          # the sequent the rule was applied to, when known (a Sequent)
 
 
-def proof_tree(p: Provable) -> Node:
+def proof_tree(p: Provable, log=None) -> Node:
+    """The tree of ``p``'s steps.  With ``log`` (a session's ``rule_log``, one entry per step)
+    each node knows its goal sequent and how many premises the kernel left; without it the
+    counts come from :data:`PREMISES`."""
+    if log is not None and len(log) != len(p.steps):
+        raise ValueError("the rule log does not match the proof's steps")
     root = Node()
     open_nodes = [root]
-    for step in p.steps:
+    for i, step in enumerate(p.steps):
         node = open_nodes[step.goal]
         node.rule, node.args = step.rule, step.args
-        node.children = [Node() for _ in range(PREMISES.get(step.rule, 1))]
+        if log is not None:
+            node.goal, k = log[i].goal, len(log[i].premises)
+        else:
+            k = PREMISES.get(step.rule, 1)
+        node.children = [Node() for _ in range(k)]
         open_nodes[step.goal:step.goal + 1] = node.children
     return root
 
@@ -66,7 +97,47 @@ def _factor(t) -> str:
 _CLOSING_ODE_RULES = ("dI", "dbx", "barrier")
 
 
-def _tactic(node: Node) -> str:
+def _not_keymaera_x(node: Node, notes: list[str] | None, why: str) -> str:
+    """The branch of a step that is not a KeYmaera X tactic: a comment, then ``auto``."""
+    step = f"{node.rule}({', '.join(map(str, node.args))})"
+    if notes is not None:
+        notes.append(f"{step}: {why}")
+    return f"/* not a KeYmaera X tactic: our {step} ({why}) */ auto"
+
+
+def _hides(node: Node) -> str | None:
+    """``weaken`` as the ``hideR``/``hideL`` steps it stands for: succedent first, then the
+    antecedent, each from the last position down, so no step moves a position still to come
+    (the order ``_hide_all_but`` used when it hid one formula per step).  None if the goal is
+    not known."""
+    if node.goal is None:
+        return None
+    keep_ante, keep_succ = (set(k) for k in node.args)
+    succ = [f"hideR({i})" for i in range(len(node.goal.succ), 0, -1) if i not in keep_succ]
+    ante = [f"hideL({-i})" for i in range(len(node.goal.ante), 0, -1) if -i not in keep_ante]
+    return " ; ".join(succ + ante) or "nil"
+
+
+def _dgi(node: Node) -> str | None:
+    """``dropODE`` as KeYmaera X's ``dGi``, which drops the left-most equation of the ODE at
+    the position (DGi: [{x'=f(x)&Q}]P -> \\forall y [{y'=g(x,y),x'=f(x)&Q}]P): exact when the
+    dropped variables are the ODE's first equations; None otherwise."""
+    from dl.syntax import Box
+    if node.goal is None:
+        return None
+    pos, drop = node.args
+    f = node.goal.at(pos)
+    if pos < 0 or not isinstance(f, Box):
+        return None
+    first = tuple(f.program.variables[:len(drop)])
+    if set(first) != set(drop):
+        return None
+    return " ; ".join([f"dGi({pos})"] * len(drop))
+
+
+def _tactic(node: Node, notes: list[str] | None = None) -> str:
+    """The tactic text of ``node``'s subtree; steps that are not KeYmaera X tactics are
+    appended to ``notes``."""
     if not node.rule:
         return "auto /* left open by our proof */"
     r, a = node.rule, node.args
@@ -76,12 +147,15 @@ def _tactic(node: Node) -> str:
     if r in _CLOSING_ODE_RULES:
         if all(c.rule == "qe" for c in node.children):
             return f"dbx({_q(a[1])}, {a[0]})" if r == "dbx" else f"{r}({a[0]})"
-        return f"/* {r} with premises not closed by QE alone */ auto"
+        return _not_keymaera_x(node, notes, f"KeYmaera X's {r} closes its premises by QE, "
+                                            f"ours are not closed by QE alone")
     head = {
         "close": lambda: "id", "close_true": lambda: f"closeTrue({a[0]})",
         "close_false": lambda: f"closeFalse({a[0]})",
         "qe": lambda: "QE",
         "hide": lambda: f"hideL({a[0]})" if a[0] < 0 else f"hideR({a[0]})",
+        "weaken": lambda: _hides(node),
+        "dropODE": lambda: _dgi(node),
         "cut": lambda: f"cut({_q(a[0])})",
         # KeYmaera X: discreteGhost(term, ghost name, position)
         "ghost": lambda: f"discreteGhost({_q(a[1])}, {_q(_var(a[0]))}, 1)",
@@ -95,25 +169,30 @@ def _tactic(node: Node) -> str:
         "box_and": lambda: f"boxAnd({a[0]})",
         "vacuous": lambda: f"V({a[0]})",
     }.get(r)
-    if head is not None:
-        text = head()
-    elif r in ("box_forall", "box_implies_constant", "monotone", "godel", "diamond"):
-        text = f"/* {r}: no direct KeYmaera X counterpart */ auto"
-        return text
-    else:
+    text = head() if head is not None else None
+    if text is None and r in SAME_NAME:
         text = f"{r}({', '.join(map(str, a))})" if a else r
+    if text is None:
+        if r in ("box_forall", "box_implies_constant", "monotone", "godel", "diamond"):
+            why = "no direct KeYmaera X counterpart"
+        elif r in ("weaken", "dropODE") and node.goal is None:
+            why = "the goal it was applied to is not known here"
+        else:
+            why = NOT_KEYMAERA_X.get(r, "no KeYmaera X tactic with these premises")
+        return _not_keymaera_x(node, notes, why)
     kids = node.children
     if not kids:
         return text
     if len(kids) == 1:
-        return f"{text} ; {_tactic(kids[0])}"
+        return f"{text} ; {_tactic(kids[0], notes)}"
     if r in ("cut", "dC"):           # KeYmaera X lists the "Use" branch first
-        inner = f'"Use": {_tactic(kids[1])}, "Show": {_tactic(kids[0])}'
+        inner = f'"Use": {_tactic(kids[1], notes)}, "Show": {_tactic(kids[0], notes)}'
     elif r == "loop":                # our premises are Init, Step, Post; KeYmaera X's Init, Post, Step
         init, step, post = kids
-        inner = f'"Init": {_tactic(init)}, "Post": {_tactic(post)}, "Step": {_tactic(step)}'
+        inner = (f'"Init": {_tactic(init, notes)}, "Post": {_tactic(post, notes)}, '
+                 f'"Step": {_tactic(step, notes)}')
     else:
-        inner = ", ".join(_tactic(k) for k in kids)
+        inner = ", ".join(_tactic(k, notes) for k in kids)
     return f"{text} ; <({inner})"
 
 
@@ -122,13 +201,19 @@ def _var(name: str):
     return Var(name)
 
 
-def export_model(target: str) -> str:
+def _stderr(line: str) -> None:
+    print(f"dl export: {line}", file=sys.stderr)
+
+
+def export_model(target: str, warn: Callable[[str], None] | None = _stderr) -> str:
+    """The exported archive's text.  Every step that is not written as a KeYmaera X tactic is
+    named in a comment of the tactic and reported through ``warn`` (stderr by default)."""
     model, proof = resolve_target(target)
     if not model.exists():
         raise FileNotFoundError(f"no such model or file: {target} (looked for {model})")
     archive = parse_archive(model.read_text(encoding="utf-8-sig"), str(model))
     module = load_proof_module(proof) if proof else None
-    out = []
+    out, missing = [], 0
     for entry in archive.entries:
         script = proof_for(module, entry)
         session = ProofSession(entry.expanded_problem())
@@ -137,13 +222,22 @@ def export_model(target: str) -> str:
         else:
             auto(session)
         status = "proved" if session.proved else "NOT proved"
+        notes: list[str] = []
+        text = _tactic(proof_tree(session.provable, session.rule_log), notes)
         tactic = TacticText(f"dl export ({status} by {'proofs/' + Path(proof).name if script else 'auto'})",
-                            _tactic(proof_tree(session.provable)))
+                            text)
+        missing += len(notes)
+        if warn is not None:
+            for n in notes:
+                warn(f"{entry.name}: not a KeYmaera X tactic, written as auto: {n}")
         exported = type(entry)(entry.kind, entry.name, entry.meta, entry.definitions,
                                entry.program_variables, entry.problem,
                                tuple(entry.tactics) + (tactic,), shared=entry.shared)
         out.append(write_entry(exported))
     header = (f"/* Exported by `dl export {target}` from {model.name}.\n"
               f" * The Tactic blocks transcribe our kernel proof using KeYmaera X tactic names;\n"
-              f" * they have not been run in KeYmaera X. */\n")
+              f" * they have not been run in KeYmaera X."
+              + (f"\n * {missing} step(s) have no KeYmaera X tactic of the same meaning; each is a"
+                 f"\n * comment 'not a KeYmaera X tactic' followed by auto." if missing else "")
+              + " */\n")
     return header + "\n".join(out)
