@@ -11,7 +11,10 @@ Nothing here is trusted; a wrong step makes a goal stay open, it cannot make one
 """
 from __future__ import annotations
 
+import weakref
 from functools import lru_cache
+from itertools import compress, repeat
+from operator import is_
 
 from dl.kernel import Sequent
 from dl.semantics import free_vars, is_first_order
@@ -124,20 +127,56 @@ def ghost(s: ProofSession, g: int, name: str, value: Term | str, why: str = "") 
     return g
 
 
-def _hide_all_but(s: ProofSession, g: int, keep_ante, keep_succ) -> int:
+# The formulas a proof script names (parsed from text once) are equal to the sequent's but
+# not the same objects, and comparing two equal trees walks both; a lemma compares each of its
+# facts with the context again and again.  So each formula object a session matches is mapped,
+# once, to one canonical object equal to it, and matched by identity from then on.  The
+# table lives as long as its session (which keeps those formulas anyway, in its steps).
+_CANONICAL: "weakref.WeakKeyDictionary[ProofSession, tuple[dict, dict]]" = \
+    weakref.WeakKeyDictionary()
+
+
+def _canonical_ids(s: ProofSession, fs) -> list[int]:
+    """For each formula of ``fs``, the id of the canonical formula equal to it (in ``s``):
+    two formulas are equal exactly when their ids here are."""
+    table = _CANONICAL.get(s)
+    if table is None:
+        table = _CANONICAL[s] = ({}, {})
+    by_id, by_value = table           # id(f) -> (f, canonical id); formula -> canonical formula
+    fs = tuple(fs)
+    hits = list(map(by_id.get, map(id, fs)))
+    for i in compress(range(len(fs)), map(is_, hits, repeat(None))):
+        f = fs[i]
+        by_id[id(f)] = hits[i] = (f, id(by_value.setdefault(f, f)))   # f kept: its id stays its own
+    return [h[1] for h in hits]
+
+
+def _ante_position(s: ProofSession, seq: Sequent, f: Formula) -> int | None:
+    """The (negative) position of the first antecedent formula equal to ``f``, if any."""
+    target = _canonical_ids(s, (f,))[0]
+    ids = _canonical_ids(s, seq.ante)
+    return -(ids.index(target) + 1) if target in ids else None
+
+
+def _hide_all_but(s: ProofSession, g: int, keep_ante, keep_succ, strict: bool = True) -> int:
     """Weaken a goal down to the listed formulas (sound; keeps z3's question small).
 
     One kernel ``weaken`` step (every copy of a listed formula stays, in its place); one
-    ``hide`` per dropped formula cost a new sequent each, quadratic in the context's size."""
-    # membership by hash (structural, as ==): a list scan compared every pair of formulas
+    ``hide`` per dropped formula cost a new sequent each, quadratic in the context's size.
+    A listed antecedent formula that is not in the context is an error if ``strict``, else
+    left out."""
     seq = s.sequent(g)
-    present = set(seq.ante)
-    for f in keep_ante:
-        if f not in present:
-            raise TacticFailed(f"lemma: the fact {f} is not in the context")
-    keep_ante, keep_succ = set(keep_ante), set(keep_succ)
-    ante = tuple(-(i + 1) for i, f in enumerate(seq.ante) if f in keep_ante)
-    succ = tuple(i + 1 for i, f in enumerate(seq.succ) if f in keep_succ)
+    keep_ante, keep_succ = tuple(keep_ante), tuple(keep_succ)
+    ante_ids = _canonical_ids(s, seq.ante)
+    wanted = _canonical_ids(s, keep_ante)
+    if strict:
+        present = set(ante_ids)
+        for f, c in zip(keep_ante, wanted):
+            if c not in present:
+                raise TacticFailed(f"lemma: the fact {f} is not in the context")
+    wanted, wanted_succ = set(wanted), set(_canonical_ids(s, keep_succ))
+    ante = tuple(-(i + 1) for i in compress(range(len(ante_ids)), map(wanted.__contains__, ante_ids)))
+    succ = tuple(i + 1 for i, c in enumerate(_canonical_ids(s, seq.succ)) if c in wanted_succ)
     if len(ante) == len(seq.ante) and len(succ) == len(seq.succ):
         return g                          # nothing to drop: no step (as before, no hide)
     (g,) = s.apply(g, "weaken", ante, succ)
@@ -247,8 +286,9 @@ def close_conjuncts(s: ProofSession, g: int, what: str = "") -> None:
     for h in split_goal(s, g):
         seq = s.sequent(h)
         goal = seq.succ[0]
-        if goal in seq.ante:
-            s.apply(h, "close", -(seq.ante.index(goal) + 1), 1)
+        at = _ante_position(s, seq, goal)
+        if at is not None:
+            s.apply(h, "close", at, 1)
         else:
             base = s.label(h)
             name = f"{what} {goal}".strip()
@@ -307,15 +347,12 @@ def differential_invariant(s: ProofSession, g: int, c: Formula | str, label: str
     init, step = s.apply(cut_goal, "dI", pos, labels=["dI init", "dI step"],
                          detail=str(formula(c)))
     if init_using is not None:
-        have = s.sequent(init).ante
-        init = _hide_all_but(s, init, [u for u in map(formula, init_using) if u in have],
-                             [s.sequent(init).succ[0]])
+        init = _hide_all_but(s, init, map(formula, init_using), [s.sequent(init).succ[0]],
+                             strict=False)
     s.qe(init)
     step = flatten(s, step)
     # facts of ``using`` that are not in the context are left out: the derivative condition
     # then stays open if it needed them (in a mutated model, right where the change bites)
-    have = s.sequent(step).ante
-    keep = [u for u in map(formula, using) if u in have]
-    step = _hide_all_but(s, step, keep, [s.sequent(step).succ[0]])
+    step = _hide_all_but(s, step, map(formula, using), [s.sequent(step).succ[0]], strict=False)
     s.qe(step)
     return g
