@@ -23,6 +23,7 @@ The numbers before and after the oracle work are in ``bench/speed.md``.
 """
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -177,13 +178,44 @@ def _run_rss(cmd: list[str], **kw) -> tuple[float, float]:
     return _child_cpu(cmd, **kw)
 
 
+# counts the kernel rule applications of a run (every Provable.apply goes through _run_rule)
+_RULE_PROBE = """\
+import atexit, collections, json, runpy, sys
+out = sys.argv.pop(1)
+import dl.kernel.proof as kp
+counts = collections.Counter()
+run = kp._run_rule
+
+def counted(rule, goal, args):
+    counts[rule] += 1
+    return run(rule, goal, args)
+
+kp._run_rule = counted
+atexit.register(lambda: open(out, "w").write(json.dumps(counts)))
+sys.argv = sys.argv[1:]
+runpy.run_path(sys.argv[0], run_name="__main__")
+"""
+
+
+def _rule_counts(args: list[str]) -> dict[str, int]:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "rules"
+        _child_cpu([PY, "-c", _RULE_PROBE, str(out), str(ROOT / "cli.py"), *args])
+        return json.loads(out.read_text()) if out.exists() else {}
+
+
 def fig_warm() -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [PY, str(ROOT / "cli.py"), "verify", "-q", "--all", "--cache", str(Path(tmp) / "c")]
+        args = ["verify", "-q", "--all", "--cache", str(Path(tmp) / "c")]
+        cmd = [PY, str(ROOT / "cli.py"), *args]
         cold, rss = _run_rss(cmd)
         warm, _ = _run_rss(cmd)
+        counts = _rule_counts(args)          # a third, warm run, counted (not timed)
+    top = ", ".join(f"{r} {n}" for r, n in sorted(counts.items(), key=lambda kv: -kv[1])[:4])
     print(f"verify --all: cold {cold:6.2f} s, warm {warm:6.2f} s, ratio {warm / cold:4.2f}  "
           f"(goal <= 0.15); peak memory cold {rss:6.1f} MB  ({load()})")
+    print(f"verify --all, warm: {sum(counts.values())} kernel rule applications ({top})  "
+          f"({load()})")
 
 
 def loop_formula(n: int):
