@@ -171,3 +171,18 @@ def test_lemma_from_too_few_facts_stays_open():
     lemma(s, 0, "a+1>0", "from b", using=["b>0"])
     assert not s.proved
     assert any(o.status != "proved" for o in s.obligations)
+
+
+def test_hide_all_but_matches_equal_formulas_that_are_other_objects():
+    # the facts are parsed again (other objects, equal trees): matched as == matches, every
+    # copy kept, in place; a second lemma in the same session matches the same way
+    s = ProofSession(S(["a>0", "b>0", "a>0", "c>0"], ["a+b>0", "c>0"]))
+    a, b = parse_formula("a>0"), parse_formula("b>0")
+    assert a is not s.sequent(0).ante[0] and a == s.sequent(0).ante[0]
+    g = _hide_all_but(s, 0, [a, b], [parse_formula("a+b>0")])
+    assert s.sequent(g) == S(["a>0", "b>0", "a>0"], ["a+b>0"])
+    g = _hide_all_but(s, g, [parse_formula("a>0")], [parse_formula("a+b>0")])
+    assert s.sequent(g) == S(["a>0", "a>0"], ["a+b>0"])
+    with pytest.raises(TacticFailed):
+        _hide_all_but(s, g, [parse_formula("b>0")], [])
+    assert _hide_all_but(s, g, [parse_formula("b>0"), a], [], strict=False) != g
