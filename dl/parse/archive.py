@@ -306,6 +306,7 @@ class _Expander:
         self.binders: list[_Binder] = []
         self.sites: list[str] = ["the Problem"]
         self.uses: list[_Use] = []
+        self.params: frozenset[str] = frozenset()   # of the definition whose body is expanded
 
     # -- bookkeeping --
     def enter(self, d: Definition) -> None:
@@ -320,12 +321,19 @@ class _Expander:
         if d.name in self.done:
             return self.done[d.name]
         self.enter(d)
-        saved, self.binders = self.binders, []
+        # d's parameters are bound in its body: a definition used inside it whose own free
+        # variable has a parameter's name would be captured by it when d is used
+        # (h(y) = f(y), f(x) = x + y would make h(x) = x + x; found by the red team)
+        saved, self.binders = self.binders, (
+            [_Binder(f"the parameter(s) {', '.join(d.params)} of {d.name}", frozenset(d.params))]
+            if d.params else [])
+        saved_params, self.params = self.params, frozenset(d.params)
         self.sites.append(f"the definition of {d.name}")
         try:
             b = None if d.body is None else self.expr(d.body)
         finally:
             self.binders = saved
+            self.params = saved_params
             self.sites.pop()
             self.active.pop()
         self.done[d.name] = b
@@ -397,6 +405,22 @@ class _Expander:
                 deeper = self.origin(inner, x)
                 return f"{name} -> {deeper}" if deeper else name
         return None
+
+    def _check_params_not_read(self, n: str, body: Program) -> None:
+        """A program symbol expanded in place inside a definition's body reads the state's
+        variables, never the definition's parameters: one of the same name would be
+        captured (``p(y) <-> [a;]z=5``, ``a ::= z:=y`` would make ``p(x)`` read x)."""
+        if not self.params:
+            return
+        try:
+            hit = sorted(free_vars(body) & self.params)
+        except UnexpandedProgram:
+            hit = sorted(self.params)
+        if hit:
+            raise _error(self.defs[n], f"the program {n} cannot be expanded in "
+                                       f"{self.sites[-1]}: it reads the variable {hit[0]}, "
+                                       f"which is a parameter there and would be captured; "
+                                       f"rename the parameter")
 
     # -- the traversal --
     def expr(self, e):
@@ -512,10 +536,12 @@ class _Expander:
                 self.enter(d)
                 self.sites.append(f"the program {n} (used in {self.sites[-1]})")
                 try:
-                    return self.program(d.body)
+                    body = self.program(d.body)
                 finally:
                     self.sites.pop()
                     self.active.pop()
+                self._check_params_not_read(n, body)
+                return body
             case _:
                 raise TypeError(f"not a program: {p!r}")
 
