@@ -1,6 +1,7 @@
 """Semantic soundness fuzzer: random small dL statements, proved by ``auto``, re-checked by runs.
 
     python bench/soundness_fuzz.py --count 400 --seed 1
+    python bench/soundness_fuzz.py --definitions --count 3000 --seed 1   # the expander, no z3 but every 10th
 
 Each random statement ``pre -> [a]post`` (polynomial terms, assignments, ``x:=*``, tests,
 choices, loops with random ``@invariant`` hints, and ODEs whose solutions are polynomials such
@@ -43,8 +44,8 @@ import z3  # noqa: E402
 from dl.parse.reader import parse_archive  # noqa: E402
 from dl.printer import pretty  # noqa: E402
 from dl.syntax import (  # noqa: E402
-    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Divide, Imply, Loop, Minus, Neg, Not,
-    Number, Or, Plus, Power, Test, Times, TrueF, Var,
+    ODE, And, Apply, Assign, AssignAny, Box, Choice, Cmp, Compose, Divide, Imply, Loop, Minus, Neg,
+    Not, Number, Or, Plus, Power, PredApply, ProgramSymbol, Test, Times, TrueF, Var,
 )
 
 VARS = ("x", "y", "v")
@@ -500,6 +501,261 @@ def kernel_campaign(count: int, seed: int, timeout: float = 2.0, verbose: bool =
     return stats, holes
 
 
+# ───────────────────────────── definitions: the expander against a direct reading ─────────────────────────────
+#
+# A random Definitions block (constants, functions, predicates, programs, each using earlier
+# ones; parameter names drawn from the state's variable names on purpose) and a Problem that
+# uses them.  The reader's expansion is evaluated exactly at random states and compared with a
+# direct reading of the definitions that never substitutes: a use ``f(e)`` evaluates ``e``,
+# then f's body in the *state* with f's parameters set to the values (a body's other
+# variables are the state's, whoever calls it).  A refused expansion is fine; a different
+# truth value is a hole (the expanded Problem is what gets proved).  No z3 here: a campaign of
+# thousands of archives costs seconds.
+
+DEF_VARS = ("x", "y", "z")
+DEF_PARAMS = ("x", "y", "z", "u")
+
+
+class DefGen:
+    def __init__(self, rng: random.Random):
+        self.r = rng
+        self.defs: list[tuple] = []       # (kind, name, params, body)
+
+    def _visible(self, kind):
+        return [d for d in self.defs if d[0] == kind]
+
+    def term(self, scope, depth=2):
+        r = self.r
+        if depth == 0 or r.random() < 0.3:
+            if r.random() < 0.7:
+                return Var(r.choice(scope))
+            return Number(r.randint(-2, 3))
+        uses = self._visible("func")
+        k = r.randrange(5 if uses else 4)
+        if k == 0:
+            return Plus(self.term(scope, depth - 1), self.term(scope, depth - 1))
+        if k == 1:
+            return Minus(self.term(scope, depth - 1), self.term(scope, depth - 1))
+        if k == 2:
+            return Times(self.term(scope, depth - 1), self.term(scope, depth - 1))
+        if k == 3:
+            return Neg(self.term(scope, depth - 1))
+        _, name, params, _ = r.choice(uses)
+        return Apply(name, tuple(self.term(scope, depth - 1) for _ in params))
+
+    def formula(self, scope, depth=1):
+        r = self.r
+        preds = self._visible("pred")
+        progs = self._visible("prog")
+        k = r.randrange(6)
+        if depth == 0 or k <= 1:
+            return Cmp(r.choice(OPS), self.term(scope, 1), self.term(scope, 1))
+        if k == 2:
+            return And(self.formula(scope, depth - 1), self.formula(scope, depth - 1))
+        if k == 3:
+            return Imply(self.formula(scope, depth - 1), self.formula(scope, depth - 1))
+        if k == 4 and preds:
+            _, name, params, _ = r.choice(preds)
+            return PredApply(name, tuple(self.term(scope, 1) for _ in params))
+        if progs:
+            _, name, _, _ = r.choice(progs)
+            return Box(ProgramSymbol(name), self.formula(scope, depth - 1))
+        return Not(self.formula(scope, depth - 1))
+
+    def program(self):
+        r = self.r
+        steps = []
+        for _ in range(r.randint(1, 2)):
+            if r.random() < 0.75:
+                steps.append(Assign(r.choice(DEF_VARS), self.term(DEF_VARS, 1)))
+            else:
+                steps.append(Test(Cmp(r.choice(OPS), self.term(DEF_VARS, 1), Number(0))))
+        progs = self._visible("prog")
+        if progs and r.random() < 0.3:
+            steps.append(ProgramSymbol(r.choice(progs)[1]))
+        out = steps[0]
+        for st in steps[1:]:
+            out = Compose(out, st)
+        return out
+
+    def definitions(self, n=None):
+        r = self.r
+        self.defs = []
+        for i in range(r.randint(2, 4) if n is None else n):
+            kind = r.choice(("func", "func", "pred", "prog", "const"))
+            if kind == "prog":
+                self.defs.append(("prog", f"a{i}", (), self.program()))
+                continue
+            params = () if kind == "const" else tuple(
+                r.sample(DEF_PARAMS, r.randint(1, 2)))
+            # the body may read the state's variables besides the parameters
+            scope = tuple(dict.fromkeys(params + DEF_VARS))
+            body = self.formula(scope, 1) if kind == "pred" else self.term(scope, 2)
+            self.defs.append(("pred" if kind == "pred" else "func", f"{'p' if kind == 'pred' else 'f'}{i}",
+                              params, body))
+        return list(self.defs)
+
+
+def definitions_text(defs) -> str:
+    lines = []
+    for kind, name, params, body in defs:
+        ps = ", ".join(f"Real {p}" for p in params)
+        if kind == "func":
+            lines.append(f"  Real {name}({ps}) = {pretty(body)};")
+        elif kind == "pred":
+            lines.append(f"  Bool {name}({ps}) <-> {pretty(body)};")
+        else:
+            lines.append(f"  HP {name} ::= {{ {pretty(body)} }};")
+    return "\n".join(lines)
+
+
+def _dev(t, s, defs, ps=None):
+    """A term's value in state ``s`` under the parameters ``ps`` of the definition whose body
+    it is written in (a parameter hides the state variable of its name, only there)."""
+    ps = ps or {}
+    match t:
+        case Apply(name, args):
+            _, _, params, body = defs[name]
+            vals = [_dev(a, s, defs, ps) for a in args]
+            return _dev(body, s, defs, dict(zip(params, vals)))   # the caller's ps end here
+        case Number(v):
+            return Fraction(v)
+        case Var(n):
+            return ps[n] if n in ps else s[n]
+        case Neg(a):
+            return -_dev(a, s, defs, ps)
+        case Plus(a, b):
+            return _dev(a, s, defs, ps) + _dev(b, s, defs, ps)
+        case Minus(a, b):
+            return _dev(a, s, defs, ps) - _dev(b, s, defs, ps)
+        case Times(a, b):
+            return _dev(a, s, defs, ps) * _dev(b, s, defs, ps)
+    raise Unknown(f"term {t!r}")
+
+
+def _drun(a, s, defs, ps=None):
+    """The one run of a deterministic program from ``s`` (None: a test failed)."""
+    ps = ps or {}
+    match a:
+        case ProgramSymbol(name):
+            return _drun(defs[name][3], s, defs, {})      # a program reads the state only
+        case Assign(x, e):
+            return {**s, x: _dev(e, s, defs, ps)}
+        case Test(c):
+            return s if _dtruth(c, s, defs, ps) else None
+        case Compose(p, q):
+            mid = _drun(p, s, defs, ps)
+            hidden = _assigned(p, defs)      # bound from here on: the state's, not parameters
+            return None if mid is None else _drun(
+                q, mid, defs, {k: v for k, v in ps.items() if k not in hidden})
+    raise Unknown(f"program {a!r}")
+
+
+def _assigned(a, defs) -> set[str]:
+    """The variables a generated program assigns (every one on its only path)."""
+    match a:
+        case ProgramSymbol(name):
+            return _assigned(defs[name][3], defs)
+        case Assign(x, _):
+            return {x}
+        case Test():
+            return set()
+        case Compose(p, q):
+            return _assigned(p, defs) | _assigned(q, defs)
+    raise Unknown(f"program {a!r}")
+
+
+def _dtruth(f, s, defs, ps=None) -> bool:
+    ps = ps or {}
+    match f:
+        case PredApply(name, args):
+            _, _, params, body = defs[name]
+            vals = [_dev(a, s, defs, ps) for a in args]
+            return _dtruth(body, s, defs, dict(zip(params, vals)))
+        case Box(a, p):
+            end = _drun(a, s, defs, ps)
+            # a parameter is replaced where it is free (KeYmaera X's reading): after a
+            # program that assigns its name, that name is the state's variable again
+            hidden = _assigned(a, defs)
+            return True if end is None else _dtruth(
+                p, end, defs, {k: v for k, v in ps.items() if k not in hidden})
+        case Cmp(op, a, b):
+            return _CMPS[op](_dev(a, s, defs, ps), _dev(b, s, defs, ps))
+        case Not(p):
+            return not _dtruth(p, s, defs, ps)
+        case And(p, q):
+            return _dtruth(p, s, defs, ps) and _dtruth(q, s, defs, ps)
+        case Imply(p, q):
+            return (not _dtruth(p, s, defs, ps)) or _dtruth(q, s, defs, ps)
+        case TrueF():
+            return True
+    raise Unknown(f"formula {type(f).__name__}")
+
+
+def definitions_one(gen: DefGen, r: random.Random, states: int = 12, prove: bool = False,
+                    timeout: float = 2.0) -> dict:
+    """One random archive with definitions: ``{"status": ..., "hole": ...}``."""
+    from dl.parse import DefinitionError, ParseError
+    defs = gen.definitions()
+    problem = gen.formula(DEF_VARS, 2)
+    text = (f'ArchiveEntry "fuzz"\nDefinitions\n{definitions_text(defs)}\nEnd.\n'
+            f"ProgramVariables Real x; Real y; Real z; End.\n"
+            f"Problem\n  {pretty(problem)}\nEnd.\nEnd.\n")
+    out = {"text": text, "status": "expanded", "hole": None}
+    try:
+        (entry,) = parse_archive(text, "<fuzz>").entries
+        if entry.error:
+            out["status"] = "refused"
+            return out
+        expanded = entry.expanded_problem()
+    except (DefinitionError, ParseError):
+        out["status"] = "refused"
+        return out
+    table = {name: (kind, name, params, body) for kind, name, params, body in defs}
+    for _ in range(states):
+        st = {v: Fraction(r.randint(-6, 6), r.choice((1, 1, 2))) for v in DEF_VARS}
+        try:
+            meant = _dtruth(problem, st, table)
+            got = _dtruth(expanded, st, {})
+        except Unknown:
+            continue
+        if meant != got:
+            out["hole"] = (f"at {_show(st)} the Problem means {meant} but its expansion "
+                           f"{pretty(expanded)} is {got}")
+            return out
+    if prove:
+        from dl.verify import verify_entry
+        res = verify_entry(entry, timeout=timeout)
+        out["status"] = res.status
+        if res.status == "proved":
+            for _ in range(40):
+                st = {v: Fraction(r.randint(-8, 8), r.choice((1, 2, 3))) for v in DEF_VARS}
+                try:
+                    if not _dtruth(problem, st, table):
+                        out["hole"] = f"proved, but false at {_show(st)}"
+                        return out
+                except Unknown:
+                    continue
+    return out
+
+
+def definitions_campaign(count: int, seed: int, prove_every: int = 0, timeout: float = 2.0,
+                         verbose: bool = False):
+    gen, r = DefGen(random.Random(seed)), random.Random(seed + 1)
+    stats: dict[str, int] = {}
+    holes = []
+    for i in range(count):
+        out = definitions_one(gen, r, prove=bool(prove_every) and i % prove_every == 0,
+                              timeout=timeout)
+        stats[out["status"]] = stats.get(out["status"], 0) + 1
+        if out["hole"]:
+            holes.append(out)
+            print(f"HOLE #{i}: {out['hole']}\n{out['text']}", flush=True)
+        elif verbose:
+            print(f"#{i} {out['status']}", flush=True)
+    return stats, holes
+
+
 def _show(s: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in sorted(s.items()))
 
@@ -532,9 +788,15 @@ def main(argv=None) -> int:
                     help="also run the certified falsifier on every proved statement")
     ap.add_argument("--kernel", action="store_true",
                     help="apply random kernel rules with random arguments before auto")
+    ap.add_argument("--definitions", action="store_true",
+                    help="random Definitions blocks: the expansion against a direct reading "
+                         "(every 10th archive also proved and its verdict checked)")
     args = ap.parse_args(argv)
     cpu0 = time.process_time()
-    if args.kernel:
+    if args.definitions:
+        stats, holes = definitions_campaign(args.count, args.seed, 10, args.timeout,
+                                            args.verbose)
+    elif args.kernel:
         stats, holes = kernel_campaign(args.count, args.seed, args.timeout, args.verbose)
     else:
         stats, holes = campaign(args.count, args.seed, args.timeout, args.verbose, args.falsify)
