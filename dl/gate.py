@@ -64,12 +64,22 @@ def shard(items: list[WorkItem], spec: str | None) -> list[WorkItem]:
 def plan_record(items: list[WorkItem], spec: str | None) -> dict:
     """What a report says about the plan it is part of (``"plan"`` in the JSON): the shard
     ``[K, N]``, the number of work items in the whole plan, and a digest of their (file,
-    position) list.  Every shard of one plan carries the same count and digest, so ``dl report
-    merge`` can tell a complete set of shards from one with a shard missing."""
+    position, file content) list.  Every shard of one plan carries the same count and digest,
+    so ``dl report merge`` can tell a complete set of shards from one with a shard missing, or
+    from shards run on another version of a file."""
     k, n = parse_shard(spec) if spec else (1, 1)
     digest = hashlib.sha256()
+    contents: dict[str, str] = {}
     for it in items:
-        digest.update(f"{it.model}\0{it.position}\n".encode("utf-8"))
+        # the file's content too: shards run on two versions of a file (a CI job re-run
+        # after a push) are not one plan — else a shard's "proved" for the old text of an
+        # entry would merge into a green report for the new, possibly false, one
+        if it.model not in contents:
+            try:
+                contents[it.model] = hashlib.sha256(Path(it.model).read_bytes()).hexdigest()
+            except OSError:
+                contents[it.model] = "unreadable"
+        digest.update(f"{it.model}\0{it.position}\0{contents[it.model]}\n".encode("utf-8"))
     return {"shard": [k, n], "entries": len(items), "digest": digest.hexdigest()}
 
 
