@@ -173,7 +173,10 @@ class Tactics:
         ``x>=0 & g>0``); our loop rule keeps whole constant formulas, so split (andL) every
         antecedent conjunction that has a constant conjunct first."""
         from dl.semantics import bound_vars, free_vars
-        changed = bound_vars(self.s.sequent(g).at(p).program)
+        f = self.s.sequent(g).at(p)
+        if not isinstance(f, Box):       # dI(1.0), loop(1) on a non-box: an error, no traceback
+            raise TacticFailed(f"position {p} holds {f}, not a box")
+        changed = bound_vars(f.program)
         for _ in range(100):
             seq = self.s.sequent(g)
             for i, f in enumerate(seq.ante):
