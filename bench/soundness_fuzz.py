@@ -442,10 +442,58 @@ def _rule_moves(gen: Gen):
         ("allL", lambda s: [(p, gen.term(1)) for p in pos(s)]),
         ("existsR", lambda s: [(p, gen.term(1)) for p in pos(s)]),
         ("existsR_assign", lambda s: [(p, gen.term(1)) for p in pos(s)]),
+        # contextual rewriting at every sub-position, the replacement over the same names as
+        # the binders around it (a hole under [x:=e] or \\forall x whose B mentions x)
+        ("CE", lambda s: [(p, path, _replacement(gen, s.at(p), path))
+                          for p in pos(s) for path in _subpaths(s.at(p))]),
+        ("CMon", lambda s: [(p, path, _replacement(gen, s.at(p), path))
+                            for p in pos(s) for path in _subpaths(s.at(p))]),
+        # ODE reduction: any non-empty set of an ODE's variables, read or not
+        ("dropODE", lambda s: [(p, tuple(r.sample(_ode_vars(s.at(p)), k)))
+                               for p in pos(s) if _ode_vars(s.at(p))
+                               for k in range(1, len(_ode_vars(s.at(p))) + 1)]),
+        ("dbx", lambda s: [(p, Number(r.randint(-2, 2))) for p in pos(s)]),   # constant cofactors
     ] + 4 * [(name, lambda s: [(p,) for p in pos(s)]) for name in (
         "implyR", "andL", "andR", "orL", "orR", "notL", "notR", "implyL", "allR", "existsL",
         "assignb", "assignb_eq", "randomb", "testb", "composeb", "choiceb", "box_and",
         "box_forall", "box_implies_constant", "vacuous", "godel", "dW", "dI", "barrier")]
+
+
+def _subpaths(f, here=(), depth=0):
+    """Every sub-position of ``f`` that the contextual rules accept (bounded depth)."""
+    from dl.kernel import RuleError
+    from dl.kernel.congruence import subformula
+    out = [here] if here else []
+    if depth >= 5:
+        return out
+    for i in (0, 1):
+        try:
+            child, _ = subformula(f, (i,))
+        except RuleError:
+            continue
+        out += _subpaths(child, here + (i,), depth + 1)
+    return out
+
+
+def _replacement(gen: Gen, f, path):
+    """A replacement for the sub-formula at ``path``: random, or the sub-formula with one
+    variable swapped for another (a near miss that only a binder around it tells apart)."""
+    from dl.kernel.congruence import subformula
+    from dl.semantics import substitute
+    a, _ = subformula(f, path)
+    r = gen.r
+    if r.random() < 0.5:
+        try:
+            return substitute(a, {r.choice(VARS): Var(r.choice(VARS))})
+        except Exception:
+            pass
+    return gen.formula(1)
+
+
+def _ode_vars(f):
+    if isinstance(f, Box) and isinstance(f.program, ODE):
+        return list(f.program.variables)
+    return []
 
 
 def kernel_attack(f, gen: Gen, timeout: float = 2.0, moves: int | None = None):
@@ -756,6 +804,91 @@ def definitions_campaign(count: int, seed: int, prove_every: int = 0, timeout: f
     return stats, holes
 
 
+# ───────────────────────────── Bellerophon tactic texts ─────────────────────────────
+#
+# Random tactic texts (steps at top-level and sub-positions, locators, cuts with random
+# formulas, branching) replayed by the interpreter WITHOUT the auto fallback: whatever they
+# prove is attacked by exact runs like any proved statement.  A tactic that stops or leaves
+# goals open is fine; "proved" for a statement with a violating run is a hole.
+
+_TACTIC_POSITIONS = ("1", "-1", "1.1", "1.0", "1.1.1", "1.1.0", "2", "'R", "'L", "'Rlast")
+
+
+def tactic_text(gen: Gen, f) -> str:
+    r = gen.r
+    steps = ["implyR(1)"] if r.random() < 0.7 else []     # most statements are pre -> [a]post
+    for _ in range(r.randint(1, 3)):
+        p = r.choice(_TACTIC_POSITIONS) if r.random() < 0.6 else "1"
+        k = r.randrange(12)
+        if k == 0:
+            steps.append(f'dC("{pretty(gen.atom())}", {p})')
+        elif k == 1:
+            steps.append(f'loop("{pretty(gen.formula(1))}", {p})')
+        elif k == 2:
+            steps.append(f'cut("{pretty(gen.atom())}")')
+        elif k == 3:
+            steps.append(r.choice(("QE", "master", "auto", "prop", "unfold", "closeId")))
+        elif k == 4:
+            steps.append(f'dG("{r.choice(("z", "x"))}", "{pretty(gen.term(1))}", "0", {p})'
+                         if r.random() < 0.5 else f"dbx({p})")
+        else:
+            steps.append(f"{r.choice(('implyR', 'andL', 'orR', 'dI', 'dW', 'solve', 'ODE', 'composeb', 'choiceb', 'assignb', 'testb', 'randomb', 'dIClose', 'boxAnd', 'allR', 'hideL', 'hideR', 'existsL'))}({p})")
+    # most steps optional (``?(t)``: skipped where they do not apply), so that the text goes
+    # on past a step that does not fit and more texts end in a proof
+    steps = [st if r.random() < 0.1 else f"?({st})" for st in steps]
+    if r.random() < 0.8:
+        steps.append(r.choice(("master", "auto", "QE")))    # close what the steps left
+    text = "; ".join(steps)
+    if r.random() < 0.1:
+        text = f"{text}; <({r.choice(('QE', 'master', 'nil', 'auto'))}, {r.choice(('QE', 'dW(1); QE', 'nil'))})"
+    return text
+
+
+def tactic_one(gen: Gen, r: random.Random, timeout: float = 2.0) -> dict:
+    import tempfile
+    from dl.verify import verify_file
+    f = gen.statement()
+    tactic = tactic_text(gen, f)
+    text = archive_text(f).replace("\nEnd.\nEnd.\n", f'\nEnd.\nTactic "fuzz"\n  {tactic}\nEnd.\nEnd.\n')
+    out = {"formula": pretty(f), "tactic": tactic, "status": None, "hole": None}
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "fuzz.kyx"
+        path.write_text(text, encoding="utf-8")
+        try:
+            res = verify_file(path, timeout=timeout, fallback=False)
+        except Exception as exc:           # a traceback out of dl verify is a bug of its own
+            out["status"] = "crash"
+            out["hole"] = f"dl verify raised {type(exc).__name__}: {exc}"
+            return out
+    if res.error:
+        out["status"] = "file error"
+        return out
+    (e,) = res.entries
+    out["status"] = e.status
+    if e.status == "proved":
+        cx = search_counterexample(f, r)
+        if cx is not None:
+            out["hole"] = (f"proved by the tactic, but from {_show(cx[0])} a run ends in "
+                           f"{_show(cx[1])}")
+    return out
+
+
+def tactic_campaign(count: int, seed: int, timeout: float = 2.0, verbose: bool = False):
+    gen, r = Gen(random.Random(seed)), random.Random(seed + 1)
+    stats: dict[str, int] = {}
+    holes = []
+    for i in range(count):
+        out = tactic_one(gen, r, timeout)
+        stats[out["status"]] = stats.get(out["status"], 0) + 1
+        if out["hole"]:
+            holes.append(out)
+            print(f"HOLE #{i}: {out['formula']}\n    tactic {out['tactic']}\n    {out['hole']}",
+                  flush=True)
+        elif verbose:
+            print(f"#{i} {out['status']}: {out['formula']}  by  {out['tactic']}", flush=True)
+    return stats, holes
+
+
 def _show(s: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in sorted(s.items()))
 
@@ -791,9 +924,13 @@ def main(argv=None) -> int:
     ap.add_argument("--definitions", action="store_true",
                     help="random Definitions blocks: the expansion against a direct reading "
                          "(every 10th archive also proved and its verdict checked)")
+    ap.add_argument("--tactics", action="store_true",
+                    help="random Bellerophon tactic texts, replayed without the auto fallback")
     args = ap.parse_args(argv)
     cpu0 = time.process_time()
-    if args.definitions:
+    if args.tactics:
+        stats, holes = tactic_campaign(args.count, args.seed, args.timeout, args.verbose)
+    elif args.definitions:
         stats, holes = definitions_campaign(args.count, args.seed, 10, args.timeout,
                                             args.verbose)
     elif args.kernel:
