@@ -61,3 +61,34 @@ def test_numbers_are_exact(tmp_path, problem, status):
                             f"Problem\n  {problem}\nEnd.\nEnd.\n")
     (e,) = res.entries
     assert e.status == status, (e.status, e.message)
+
+
+# ── a // comment and the characters editors treat as line breaks ──
+# Found by the red team: a // comment runs to the next \n, but editors (and Python's
+# splitlines) also break lines at U+2028, U+2029, U+0085, \v, \f, \x1c-\x1e: the text after one
+# looks like the next line of the Problem and was read as comment.  "x >= 0 -> x >= 0" was
+# proved where the file shows "x >= 0 -> x >= 0 & x > 5" (false at x = 0).
+ODD_BREAKS = ["\u2028", "\u2029", "\u0085", "\x0b", "\x0c", "\x1c", "\x1d", "\x1e"]
+
+
+@pytest.mark.parametrize("brk", ODD_BREAKS, ids=[f"U+{ord(c):04X}" for c in ODD_BREAKS])
+def test_a_line_break_only_editors_see_does_not_hide_part_of_the_problem(tmp_path, brk):
+    path = tmp_path / "odd.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; End.\nProblem\n'
+                    f'  x >= 0 -> x >= 0 // note{brk} & x > 5\nEnd.\nEnd.\n', encoding="utf-8")
+    res = verify_file(path, timeout=5)
+    assert not res.error, res.error
+    (e,) = res.entries
+    assert e.status == "error" and e.input_error, (e.status, e.message)
+    assert f".kyx:4:27: a // comment holds the line break U+{ord(brk):04X}" in e.message, e.message
+
+
+def test_a_crlf_file_with_line_comments_still_reads(tmp_path):
+    path = tmp_path / "crlf.kyx"
+    path.write_bytes(b'ArchiveEntry "a"\r\nProgramVariables Real x; End. // vars\r\n'
+                     b'Problem\r\n  x > 1 // the premise\r\n  -> x > 0\r\nEnd.\r\nEnd.\r\n')
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "proved", e.message
+    from dl.parse import parse_archive
+    (raw,) = parse_archive(path.read_bytes().decode()).entries      # \r\n kept, not translated
+    assert raw.error is None and str(raw.problem) == "x > 1 -> x > 0"

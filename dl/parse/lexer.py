@@ -36,6 +36,10 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"[0-9]+(?:\.[0-9]+)?")
 _STRING = re.compile(r'"((?:[^"\\]|\\"|\\(?!"))*)"')
 _BLANK = re.compile(r"(?:\s+|//[^\n]*)*")
+# A // comment runs to the next \n.  Editors (and Python's splitlines) also break lines at
+# these: text after one would look like the next line of the formula but be read as comment
+# (found by the red team: "x>=0 -> x>=0 // c<U+2028>& x>5" was proved), so it is refused.
+_ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,7 +93,12 @@ class Lexer:
         """Offset of the next non-blank, non-comment character (or an ERR token)."""
         text, n = self.text, len(self.text)
         while True:
-            i = _BLANK.match(text, i).end()         # blanks and // comments
+            start, i = i, _BLANK.match(text, i).end()         # blanks and // comments
+            odd = _ODD_BREAK.search(text, start, i) if "//" in text[start:i] else None
+            if odd:
+                return self._tok(ERR, f"a // comment holds the line break U+{ord(odd.group(1)):04X}, "
+                                      f"which editors show as a new line but ends no comment "
+                                      f"here; use a plain newline", odd.start(1), odd.end(1))
             if not text.startswith("/*", i):
                 return i
             j = text.find("*/", i + 2)
