@@ -92,3 +92,14 @@ def test_a_crlf_file_with_line_comments_still_reads(tmp_path):
     from dl.parse import parse_archive
     (raw,) = parse_archive(path.read_bytes().decode()).entries      # \r\n kept, not translated
     assert raw.error is None and str(raw.problem) == "x > 1 -> x > 0"
+
+
+def test_a_bidirectional_control_in_a_comment_is_refused(tmp_path):
+    # U+202E (right-to-left override) in a comment makes an editor show the rest of the line
+    # reversed: the Problem read is not the one shown ("Trojan Source")
+    path = tmp_path / "bidi.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; End.\nProblem\n'
+                    '  x > 5 /* \u202e */ -> x > 4\nEnd.\nEnd.\n', encoding="utf-8")
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "error" and e.input_error, (e.status, e.message)
+    assert ".kyx:4:12: a comment holds the bidirectional control U+202E" in e.message, e.message

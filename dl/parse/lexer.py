@@ -39,6 +39,9 @@ _BLANK = re.compile(r"(?:\s+|//[^\n]*)*")
 # A // comment runs to the next \n.  Editors (and Python's splitlines) also break lines at
 # these: text after one would look like the next line of the formula but be read as comment
 # (found by the red team: "x>=0 -> x>=0 // c<U+2028>& x>5" was proved), so it is refused.
+# Bidirectional controls reorder how the text around them is shown ("Trojan Source"): in a
+# comment they can make the Problem look like another formula than the one read; refused.
+_BIDI = re.compile("[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
 _ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
 
 
@@ -92,6 +95,7 @@ class Lexer:
     def skip_space(self, i: int) -> int | Token:
         """Offset of the next non-blank, non-comment character (or an ERR token)."""
         text, n = self.text, len(self.text)
+        first = i
         while True:
             start, i = i, _BLANK.match(text, i).end()         # blanks and // comments
             odd = _ODD_BREAK.search(text, start, i) if "//" in text[start:i] else None
@@ -100,6 +104,11 @@ class Lexer:
                                       f"which editors show as a new line but ends no comment "
                                       f"here; use a plain newline", odd.start(1), odd.end(1))
             if not text.startswith("/*", i):
+                bidi = _BIDI.search(text, first, i) if i > first else None
+                if bidi:
+                    return self._tok(ERR, f"a comment holds the bidirectional control "
+                                          f"U+{ord(bidi.group()):04X}, which changes how the text "
+                                          f"around it is shown; remove it", bidi.start(), bidi.end())
                 return i
             j = text.find("*/", i + 2)
             if j < 0:
