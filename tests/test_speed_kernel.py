@@ -119,7 +119,7 @@ def test_assignb_eq_names_ahead_are_the_premises_names(text, pos_of_box):
     for ante in contexts:
         goal = Sequent(ante, (parse_formula(text), parse_formula("x < 7")))
         (premise,) = Provable.start(goal).apply(0, "assignb_eq", pos_of_box).subgoals
-        assert premise._names is not None
+        assert premise._ia is not None and premise._is is not None    # derived, not recomputed
         assert premise.names() == _recomputed(premise)
 
 
@@ -147,10 +147,10 @@ def test_names_along_a_long_loop_proof_are_exact():
     for seq in seen:
         assert seq.names() == _recomputed(seq)
         assert fresh_name("x", seq.names()) == fresh_name("x", _recomputed(seq))
-        for stem, i in (seq._free or {}).items():      # the least free index, exactly
+        for stem, i in (seq._free or {}).items():      # a lower bound: every index below is taken
             recorded += 1
             taken = _recomputed(seq)
-            assert f"{stem}_{i}" not in taken and all(f"{stem}_{j}" in taken for j in range(i))
+            assert all(f"{stem}_{j}" in taken for j in range(i))
     assert recorded > 30
 
 
@@ -169,9 +169,9 @@ def test_assignb_eq_picks_the_name_plain_counting_picks(monkeypatch):
     fast = premises()
     plain = programs._fresh
 
-    def counting(goal, x, names):
+    def counting(goal, x):
         object.__setattr__(goal, "_free", None)           # forget the record: count
-        return plain(goal, x, names)
+        return plain(goal, x)
 
     monkeypatch.setattr(programs, "_fresh", counting)
     assert premises() == fast

@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 from dl.kernel.proof import (
-    RuleError, Sequent, _box, _constant_context, _expect, _mentioning, rule,
+    RuleError, Sequent, _box, _constant_context, _expect, rule,
 )
-from dl.semantics import all_vars, bound_vars, free_vars, fresh_name, rename, substitute
+from dl.semantics import all_vars, bound_vars, free_vars, rename, substitute
 from dl.syntax import (
     And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Forall, Formula, Imply, Loop,
     Not, Test, Var,
@@ -36,60 +36,57 @@ def assignb_eq(goal: Sequent, pos: int):
     In the antecedent, ``Γ, [x:=θ]P ⊢ Δ`` becomes ``Γ(x_i), x = θ(x_i), P ⊢ Δ(x_i)``."""
     f = _box(goal, pos, Assign, "x:=e")
     x, theta = f.program.name, f.program.term
-    names = goal.names() | all_vars(theta)
-    old, stem, index = _fresh(goal, x, names)
+    old, stem, index = _fresh(goal, x)
 
     def renamed(g: Formula) -> Formula:
         return rename(g, x, old) if x in all_vars(g) else g
 
-    # the formula at pos is replaced below, so it is not renamed (renaming it would cost a
-    # walk over the whole remaining program at every assignment)
-    ante, succ = list(goal.ante), list(goal.succ)
-    renamed_any = x in all_vars(theta)
-    for side, skip in ((ante, -pos - 1), (succ, pos - 1)):
-        for i in _mentioning(side, x):      # one C-level pass over the memoised name sets
-            if i != skip:
-                side[i] = rename(side[i], x, old)
-                renamed_any = True
+    # Only the formulas that name x change: the sequent's index lists them (a plain pass would
+    # cost as much as the antecedent is long, at every assignment of a long program).  The
+    # formula at pos is replaced below, so it is not renamed (renaming it would cost a walk
+    # over the whole remaining program at every assignment).
+    in_ante, in_succ = goal.mentioning(x)
+    skip_ante, skip_succ = (-pos - 1, None) if pos < 0 else (None, pos - 1)
+    ante_changes = {i: rename(goal.ante[i], x, old) for i in in_ante if i != skip_ante}
+    succ_changes = {i: rename(goal.succ[i], x, old) for i in in_succ if i != skip_succ}
+    renamed_any = bool(ante_changes or succ_changes) or x in all_vars(theta)
     eq = Cmp("=", Var(x), renamed(theta))
     # the formula at pos becomes the postcondition itself, about the new value of x
     if pos > 0:
-        succ[pos - 1] = f.body
+        succ_changes[pos - 1] = f.body
     else:
-        ante[-pos - 1] = f.body
-    premise = Sequent(tuple(ante) + (eq,), tuple(succ))
-    # The premise's names, exactly, without a pass over it: x stays (in eq), θ's and P's
-    # names stay (in eq and P), a renamed formula trades x for old — so old is new iff
-    # something was renamed.  (A program of n assignments asks n times; tests check it.)
-    object.__setattr__(premise, "_names", names | {old} if renamed_any else names)
-    if stem is not None and names == goal.names():
+        ante_changes[-pos - 1] = f.body
+    premise = goal._edited(ante_changes, succ_changes, ante_add=(eq,))
+    # The premise names what the goal names, and old iff something was renamed ([x:=θ]P
+    # names x, θ's names and P's; P stays, x and θ's names stay in eq, a renamed formula
+    # trades x for old).  So the goal's record of free indices stays a lower bound, and for
+    # this stem the next index is the least free one.
+    if stem is not None:
         free = dict(goal._free or {})
         if renamed_any:                      # stem_index is taken now: the next free one
             index += 1
-            while f"{stem}_{index}" in names:
+            while premise.has_name(f"{stem}_{index}"):
                 index += 1
         free[stem] = index
         object.__setattr__(premise, "_free", free)
+    elif goal._free is not None:
+        object.__setattr__(premise, "_free", goal._free)
     return (premise,)
 
 
-def _fresh(goal: Sequent, x: str, names: frozenset[str]) -> tuple[str, str | None, int]:
-    """``fresh_name(x, names)`` and, when it counted, its stem and index — by the goal's
-    record of the least free index where it has one (a program of n assignments would count
-    up through n names at each), checked fresh here all the same."""
-    old = None
+def _fresh(goal: Sequent, x: str) -> tuple[str, str | None, int]:
+    """``fresh_name(x, goal.names())`` and, when it counted, its stem and index — counting
+    from the goal's record of free indices where it has one (a program of n assignments would
+    count up through n names at each), each candidate looked up in the goal's index.  The
+    result is fresh because every candidate is looked up; it is fresh_name's (the least free
+    index) because every index below the record is taken."""
     stem = x.split("_")[0] if "_" in x else x
-    if stem in names or stem != x:
-        index = (goal._free or {}).get(stem) if names == goal.names() else None
-        if index is not None:
-            old = f"{stem}_{index}"
-            if old in names:                 # never trusted: freshness is checked
-                old = None
-    if old is None:
-        old = fresh_name(x, names)
-    if old == x:
-        return old, None, 0
-    return old, stem, int(old[len(stem) + 1:])
+    if stem == x and not goal.has_name(x):
+        return x, None, 0
+    index = (goal._free or {}).get(stem, 0)
+    while goal.has_name(f"{stem}_{index}"):
+        index += 1
+    return f"{stem}_{index}", stem, index
 
 
 @rule

@@ -42,25 +42,35 @@ class ArithmeticNotProved(RuleError):
 
 @dataclass(frozen=True, slots=True)
 class Sequent:
-    """``ante ⊢ succ``: the conjunction of the antecedent implies the disjunction of the succedent."""
+    """``ante ⊢ succ``: the conjunction of the antecedent implies the disjunction of the succedent.
+
+    Besides its formulas a sequent carries an *index*, kernel bookkeeping that no rule's
+    soundness rests on: for each side, which positions hold a formula that names a variable
+    (``all_vars``: free or bound, ``x'`` counting as ``x``), and for the antecedent, which
+    positions hold a formula of each syntax class.  A sequent made from outside computes it
+    from its formulas when first asked; the kernel's own constructors (:meth:`replace`,
+    :meth:`add_ante`, :meth:`add_succ`, :meth:`_edited`) derive it from the goal's by the
+    formulas they change, so a step that changes one formula costs the same however large the
+    antecedent has grown (a loop body of n assignments leaves n equations in it).
+    ``tests/test_speed_linear.py`` compares it with a plain recomputation."""
     ante: tuple[Formula, ...]
     succ: tuple[Formula, ...]
-    # every variable name in the sequent, once computed (:meth:`names`); no constructor
-    # argument, so only the kernel can fill it in ahead (``assignb_eq``, from its goal's)
+    # every variable name in the sequent, once asked for (:meth:`names`)
     _names: frozenset[str] | None = field(default=None, init=False, compare=False, repr=False)
-    # for some stems s, the least i with s_i not in the names (what fresh_name counts up to);
-    # kept by assignb_eq and carried where the names stay the same
+    # for some stems s, an index i such that every s_j with j < i is a name of the sequent
+    # (where fresh_name starts counting); kept by assignb_eq, carried while names only grow
     _free: dict[str, int] | None = field(default=None, init=False, compare=False, repr=False)
+    # name -> positions (0-based, on that side) of the formulas naming it; None until known
+    _ia: dict[str, frozenset[int]] | None = field(default=None, init=False, compare=False, repr=False)
+    _is: dict[str, frozenset[int]] | None = field(default=None, init=False, compare=False, repr=False)
+    # antecedent: formula class -> positions of the formulas of that class
+    _ta: dict[type, frozenset[int]] | None = field(default=None, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ante", tuple(self.ante))
         object.__setattr__(self, "succ", tuple(self.succ))
-        if _FORMULA_TYPES.issuperset(map(type, self.ante)) and \
-                _FORMULA_TYPES.issuperset(map(type, self.succ)):
-            return
-        for f in (*self.ante, *self.succ):
-            if not isinstance(f, Formula) or not is_node(f):
-                raise TypeError(f"a sequent holds dl.syntax formulas, not {f!r}")
+        _check_formulas(self.ante)
+        _check_formulas(self.succ)
 
     def __str__(self) -> str:
         return f"{', '.join(map(str, self.ante))}  ⊢  {', '.join(map(str, self.succ))}"
@@ -77,43 +87,208 @@ class Sequent:
         raise RuleError(f"no formula at position {pos} in a sequent with "
                         f"{len(self.ante)} antecedent and {len(self.succ)} succedent formulas")
 
+    # ── the kernel's constructors: only the formulas they bring are checked and indexed ──
+
     def replace(self, pos: int, *new: Formula) -> "Sequent":
         """The sequent with the formula at ``pos`` replaced by ``new`` (on the same side)."""
         old = self.at(pos)
-        if pos > 0:
-            i = pos - 1
-            out = Sequent(self.ante, self.succ[:i] + new + self.succ[i + 1:])
+        _check_formulas(new)
+        succ_side = pos > 0
+        i = pos - 1 if succ_side else -pos - 1
+        side = self.succ if succ_side else self.ante
+        fs = side[:i] + new + side[i + 1:]
+        # the positions after i stay where they are when one formula takes the place of one,
+        # or when the last formula is replaced; otherwise the index of that side is recomputed
+        # when asked (a shift would renumber every position after i)
+        stays = len(new) == 1 or i == len(side) - 1
+        ix, tx = (self._is, None) if succ_side else (self._ia, self._ta)
+        if ix is not None and stays:
+            ix = ix.copy()
+            _move(ix, i, all_vars(old), all_vars(new[0]) if new else _NONE)
+            for j, g in enumerate(new[1:], i + 1):
+                _move(ix, j, _NONE, all_vars(g))
         else:
-            i = -pos - 1
-            out = Sequent(self.ante[:i] + new + self.ante[i + 1:], self.succ)
-        # names carried over exactly when the new formulas name everything the old one did
-        # (``[a;b]P`` by ``[a][b]P``, ``P→Q`` by ``Q``…: most steps), else computed when asked
-        if self._names is not None:
-            added = frozenset().union(*_all_vars_each(new))
-            if all_vars(old) <= added:
-                object.__setattr__(out, "_names", self._names | added)
-                if self._free is not None and added <= self._names:     # the same names
-                    object.__setattr__(out, "_free", self._free)
+            ix = None
+        if tx is not None and stays:
+            tx = tx.copy()
+            _move(tx, i, _class(old), _class(new[0]) if new else _NONE)
+            for j, g in enumerate(new[1:], i + 1):
+                _move(tx, j, _NONE, _class(g))
+        else:
+            tx = None
+        if succ_side:
+            out = _make(self.ante, fs, self._ia, ix, self._ta)
+        else:
+            out = _make(fs, self.succ, ix, self._is, tx)
+        # the record of free indices holds while no name is lost: every name of ``old`` is
+        # still named somewhere (a lookup per name of the one formula replaced)
+        if self._free is not None and out._ia is not None and out._is is not None and \
+                all(n in out._ia or n in out._is for n in all_vars(old)):
+            object.__setattr__(out, "_free", self._free)
         return out
 
     def add_ante(self, *fs: Formula) -> "Sequent":
-        return self._carry(Sequent(self.ante + fs, self.succ), fs)
+        return self._edited(ante_add=fs)
 
     def add_succ(self, *fs: Formula) -> "Sequent":
-        return self._carry(Sequent(self.ante, self.succ + fs), fs)
+        return self._edited(succ_add=fs)
 
-    def _carry(self, out: "Sequent", added: tuple[Formula, ...]) -> "Sequent":
-        """``out`` (this sequent plus ``added``) with its names, if this one's are known."""
-        if self._names is not None:
-            object.__setattr__(out, "_names", self._names.union(*_all_vars_each(added)))
+    def _edited(self, ante_changes: dict[int, Formula] | None = None,
+                succ_changes: dict[int, Formula] | None = None,
+                ante_add: tuple[Formula, ...] = (), succ_add: tuple[Formula, ...] = ()) -> "Sequent":
+        """The sequent with the formulas at the given 0-based positions of each side replaced,
+        then ``ante_add`` and ``succ_add`` appended.  Kernel-private: the rules that use it
+        decide what changes; the new formulas are checked here, the others were checked when
+        they entered."""
+        ante = _changed(self.ante, ante_changes, ante_add)
+        succ = _changed(self.succ, succ_changes, succ_add)
+        ia = _reindexed(self._ia, self.ante, ante_changes, ante_add, all_vars)
+        is_ = _reindexed(self._is, self.succ, succ_changes, succ_add, all_vars)
+        ta = _reindexed(self._ta, self.ante, ante_changes, ante_add, _class)
+        out = _make(ante, succ, ia, is_, ta)
+        if self._free is not None and not ante_changes and not succ_changes:
+            object.__setattr__(out, "_free", self._free)        # only names added
         return out
+
+    # ── what the index answers ──
+
+    def _ante_index(self) -> dict[str, frozenset[int]]:
+        if self._ia is None:
+            object.__setattr__(self, "_ia", _index_of(_all_vars_each(self.ante)))
+        return self._ia
+
+    def _succ_index(self) -> dict[str, frozenset[int]]:
+        if self._is is None:
+            object.__setattr__(self, "_is", _index_of(_all_vars_each(self.succ)))
+        return self._is
+
+    def has_name(self, name: str) -> bool:
+        """Does any formula of the sequent name the variable ``name`` (free or bound)?"""
+        return name in self._ante_index() or name in self._succ_index()
+
+    def mentioning(self, name: str) -> tuple[list[int], list[int]]:
+        """The 0-based antecedent and succedent positions of the formulas naming ``name``, in
+        order."""
+        return (sorted(self._ante_index().get(name, ())),
+                sorted(self._succ_index().get(name, ())))
+
+    def ante_positions(self, *kinds: type) -> list[int]:
+        """The 0-based antecedent positions of the formulas of the given syntax classes (exact
+        classes, as :mod:`dl.syntax` defines no subclasses of them), in order.  Compound
+        classes are read from the index; atoms (comparisons, ``true``…) take a scan."""
+        if not _INDEXED.keys() >= set(kinds):
+            return [i for i, f in enumerate(self.ante) if type(f) in kinds]
+        if self._ta is None:
+            object.__setattr__(self, "_ta", _index_of(map(_class, self.ante)))
+        return sorted(frozenset().union(*(self._ta.get(k, ()) for k in kinds)))
 
     def names(self) -> frozenset[str]:
         """Every variable name in the sequent (free or bound)."""
         if self._names is None:
-            object.__setattr__(self, "_names", frozenset().union(
-                *_all_vars_each(self.ante), *_all_vars_each(self.succ)))
+            object.__setattr__(self, "_names",
+                               frozenset(self._ante_index()).union(self._succ_index()))
         return self._names
+
+
+_NONE: frozenset = frozenset()
+
+
+# The classes the antecedent's class index lists: the compound formulas.  Atoms (a long
+# antecedent is mostly comparisons) are left out: their position sets would be as long as the
+# antecedent, and copying one at every step would cost that much.
+_ATOMS = frozenset({_syntax.Cmp, _syntax.TrueF, _syntax.FalseF, _syntax.PredApply})
+_INDEXED = {c: frozenset((c,)) for c in _FORMULA_TYPES - _ATOMS}
+
+
+def _class(f: Formula) -> frozenset[type]:
+    return _INDEXED.get(type(f), _NONE)
+
+
+def _check_formulas(fs: tuple) -> None:
+    """Every element is a formula of dl.syntax (not a subclass from elsewhere), else TypeError.
+    One C-level pass over the classes; only on a miss the full check, which then raises."""
+    if _FORMULA_TYPES.issuperset(map(type, fs)):
+        return
+    for f in fs:
+        if not isinstance(f, Formula) or not is_node(f):
+            raise TypeError(f"a sequent holds dl.syntax formulas, not {f!r}")
+
+
+def _make(ante: tuple, succ: tuple, ia, is_, ta) -> Sequent:
+    """A sequent of formulas already checked, with the index given (None: computed when
+    asked) — the kernel's constructor, without ``__post_init__``'s pass over every formula."""
+    out = object.__new__(Sequent)
+    for name, value in (("ante", ante), ("succ", succ), ("_names", None), ("_free", None),
+                        ("_ia", ia), ("_is", is_), ("_ta", ta)):
+        object.__setattr__(out, name, value)
+    return out
+
+
+def _changed(fs: tuple, changes: dict[int, Formula] | None, add: tuple) -> tuple:
+    if changes:
+        _check_formulas(tuple(changes.values()))
+        out = list(fs)
+        for i, g in changes.items():
+            if not 0 <= i < len(fs):
+                raise RuleError(f"no position {i} to change")
+            out[i] = g
+        fs = tuple(out)
+    if add:
+        _check_formulas(add)
+        fs = fs + tuple(add)
+    return fs
+
+
+def _reindexed(ix, fs: tuple, changes: dict[int, Formula] | None, add: tuple, keys):
+    """``ix`` (the index of ``fs`` by ``keys``) after ``changes`` and ``add`` — a copy, with
+    work only for the formulas changed or added; None if ``ix`` is."""
+    if ix is None:
+        return None
+    if not changes and not add:
+        return ix                            # nothing changed: shared
+    gone: dict = {}
+    came: dict = {}
+    for i, g in (changes or {}).items():
+        before, after = keys(fs[i]), keys(g)
+        for k in before - after:
+            gone.setdefault(k, set()).add(i)
+        for k in after - before:
+            came.setdefault(k, set()).add(i)
+    for j, g in enumerate(add, len(fs)):
+        for k in keys(g):
+            came.setdefault(k, set()).add(j)
+    ix = ix.copy()
+    # one update per key (a key that loses one position and gains another, as x does at an
+    # assignment, is not deleted and re-inserted: the copy stays compact)
+    for k in gone.keys() | came.keys():
+        ps = ix.get(k, _NONE).difference(gone.get(k, ())).union(came.get(k, ()))
+        if ps:
+            ix[k] = ps
+        else:
+            del ix[k]
+    return ix
+
+
+def _move(ix: dict, i: int, before: frozenset, after: frozenset) -> None:
+    """In the index ``ix`` (a copy, changed in place), position ``i`` stops being listed under
+    the keys ``before`` and starts being listed under ``after``."""
+    for k in before - after:
+        ps = ix[k] - {i}
+        if ps:
+            ix[k] = ps
+        else:
+            del ix[k]
+    for k in after - before:
+        ix[k] = ix.get(k, _NONE) | {i}
+
+
+def _index_of(keysets) -> dict:
+    """key -> the positions whose key set holds it: the index computed from scratch."""
+    out: dict = {}
+    for i, ks in enumerate(keysets):
+        for k in ks:
+            out.setdefault(k, []).append(i)
+    return {k: frozenset(ps) for k, ps in out.items()}
 
 
 @dataclass(frozen=True, slots=True)

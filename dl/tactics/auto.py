@@ -42,22 +42,17 @@ def _short(f: Formula, limit: int = 48) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
-_FLATTEN = frozenset({And, Exists, Not})
+_FLATTEN = {And: "andL", Exists: "existsL", Not: "notL"}
 
 
 def _step(session: ProofSession, g: int) -> list[int]:
     """One decomposition step on goal g; returns the goals to continue with."""
     seq = session.sequent(g)
-    # antecedent: flatten conjunctions and existentials first (the type test is one C-level
-    # pass; the antecedent of a long program holds one equation per assignment)
-    for i, f in (enumerate(seq.ante) if not _FLATTEN.isdisjoint(map(type, seq.ante)) else ()):
-        pos = -(i + 1)
-        if isinstance(f, And):
-            return session.apply(g, "andL", pos)
-        if isinstance(f, Exists):
-            return session.apply(g, "existsL", pos)
-        if isinstance(f, Not):
-            return session.apply(g, "notL", pos)
+    # antecedent: flatten conjunctions and existentials first, the first such formula (the
+    # sequent's index lists them by class: the antecedent of a long program holds one
+    # equation per assignment, and a scan would cost that much at every step)
+    for i in seq.ante_positions(*_FLATTEN)[:1]:
+        return session.apply(g, _FLATTEN[type(seq.ante[i])], -(i + 1))
     for i, f in enumerate(seq.succ):
         pos = i + 1
         match f:
@@ -109,12 +104,21 @@ def assign(session: ProofSession, g: int, pos: int, f: Box) -> list[int]:
     """``[x:=e]P`` by substitution where admissible — unless an ``@invariant`` annotation
     inside P mentions x (a ghost such as ``x0 := x`` named in a loop invariant): then as the
     equation ``x = e``, so the annotation keeps talking about the assigned value."""
-    if f.program.name not in annotation_vars(f.body):
+    if f.program.name not in annotation_vars(f.body) and not _binds_first(f):
         try:
             return session.apply(g, "assignb", pos)
         except TacticFailed:
             pass
     return session.apply(g, "assignb_eq", pos)
+
+
+def _binds_first(f: Box) -> bool:
+    """Would ``assignb`` refuse ``[x:=e][a]Q`` because ``a`` binds ``x``, which ``[a]Q`` reads?
+    Exactly the first clash the substitution meets (``[a;b]P`` after composeb, at every
+    assignment of a long program), found without building and catching the refusal."""
+    x, body = f.program.name, f.body
+    return isinstance(body, (Box, Diamond)) and x in free_vars(body) and \
+        x in bound_vars(body.program)
 
 
 def annotation_vars(e) -> set[str]:
