@@ -246,28 +246,24 @@ def all_vars(e: Expr) -> frozenset[str]:
     """Every variable name occurring anywhere in ``e``, free or bound (``x'`` counts as ``x``).
 
     Memoised on the node, bottom-up with an explicit stack (as :func:`free_vars`)."""
-    try:
-        return e._av
-    except AttributeError:
-        pass
+    known = getattr(e, "_av", None)
+    if known is not None:
+        return known
     stack = [e]
     while stack:
         x = stack[-1]
-        try:
-            x._av
+        if getattr(x, "_av", None) is not None:
             stack.pop()
             continue
-        except AttributeError:
-            pass
         kids = _children(x)
-        pending = [c for c in kids if not _has(c, "_av")]
-        if pending:
-            stack.extend(pending)
+        avs = [getattr(c, "_av", None) for c in kids]
+        if None in avs:
+            stack.extend(c for c, av in zip(kids, avs) if av is None)
             continue
         stack.pop()
         own: set[str] = set()
         _collect_names(x, own)
-        object.__setattr__(x, "_av", frozenset(own).union(*(c._av for c in kids)))
+        object.__setattr__(x, "_av", frozenset(own).union(*avs))
     return e._av
 
 
@@ -533,7 +529,18 @@ def rename(e: Expr, old: str, new: str) -> Expr:
 
     This is sound whenever ``new`` does not occur in ``e`` at all: it is a bijective renaming
     of the state space.  Callers (the kernel) check that ``new`` is fresh.
-    """
+
+    When ``e``'s names are known and ``new`` is not among them, the result's names are
+    ``e``'s with ``old`` traded for ``new``, exactly; they are kept on the result (the kernel
+    renames one formula per assignment and then asks for its names)."""
+    out = _rename(e, old, new)
+    av = getattr(e, "_av", None)
+    if av is not None and new not in av and out is not e and getattr(out, "_av", None) is None:
+        object.__setattr__(out, "_av", (av - {old}) | {new} if old in av else av)
+    return out
+
+
+def _rename(e: Expr, old: str, new: str) -> Expr:
     def r(n: str) -> str:
         return new if n == old else n
 
@@ -545,36 +552,36 @@ def rename(e: Expr, old: str, new: str) -> Expr:
         case DiffVar(name):
             return DiffVar(r(name))
         case Differential(t):
-            return Differential(rename(t, old, new))
+            return Differential(_rename(t, old, new))
         case Apply(name, args):
-            return Apply(name, tuple(rename(x, old, new) for x in args))
+            return Apply(name, tuple(_rename(x, old, new) for x in args))
         case PredApply(name, args):
-            return PredApply(name, tuple(rename(x, old, new) for x in args))
+            return PredApply(name, tuple(_rename(x, old, new) for x in args))
         case Neg(t):
-            return Neg(rename(t, old, new))
+            return Neg(_rename(t, old, new))
         case Plus(a, b) | Minus(a, b) | Times(a, b) | Divide(a, b) | Power(a, b):
-            return type(e)(rename(a, old, new), rename(b, old, new))
+            return type(e)(_rename(a, old, new), _rename(b, old, new))
         case Cmp(op, a, b):
-            return Cmp(op, rename(a, old, new), rename(b, old, new))
+            return Cmp(op, _rename(a, old, new), _rename(b, old, new))
         case Not(p):
-            return Not(rename(p, old, new))
+            return Not(_rename(p, old, new))
         case And(a, b) | Or(a, b) | Imply(a, b) | Equiv(a, b) | Compose(a, b) | Choice(a, b):
-            return type(e)(rename(a, old, new), rename(b, old, new))
+            return type(e)(_rename(a, old, new), _rename(b, old, new))
         case Forall(names, body) | Exists(names, body):
-            return type(e)(tuple(r(n) for n in names), rename(body, old, new))
+            return type(e)(tuple(r(n) for n in names), _rename(body, old, new))
         case Box(a, p) | Diamond(a, p):
-            return type(e)(rename(a, old, new), rename(p, old, new))
+            return type(e)(_rename(a, old, new), _rename(p, old, new))
         case Assign(x, t):
-            return Assign(r(x), rename(t, old, new))
+            return Assign(r(x), _rename(t, old, new))
         case AssignAny(x):
             return AssignAny(r(x))
         case Test(q):
-            return Test(rename(q, old, new))
+            return Test(_rename(q, old, new))
         case Loop(a, invs):
-            return Loop(rename(a, old, new), tuple(rename(j, old, new) for j in invs))
+            return Loop(_rename(a, old, new), tuple(_rename(j, old, new) for j in invs))
         case ODE(eqs, q, invs):
-            return ODE(tuple((r(x), rename(t, old, new)) for x, t in eqs), rename(q, old, new),
-                       tuple(rename(c, old, new) for c in invs))
+            return ODE(tuple((r(x), _rename(t, old, new)) for x, t in eqs), _rename(q, old, new),
+                       tuple(_rename(c, old, new) for c in invs))
     _unknown(e)
 
 

@@ -257,3 +257,26 @@ def test_the_index_of_a_removed_formula_is_gone():
     assert not t.has_name("x_5")
     check_index(t)
     assert _index_of([]) == {}
+
+
+@pytest.mark.parametrize("text", ATOMS + COMPOUND + ["[{x' = x_0, y' = x & x > 0}@invariant(x_0 > 0)] x' > 0",
+                                                     "[{x := x + 1; ?x > x_0;}*@invariant(x > 0)] x > 0"])
+def test_rename_keeps_the_names_a_recomputation_gives(text):
+    for old in ("x", "x_0", "y", "nobody"):
+        f = parse_formula(text)
+        all_vars(f)                                   # known names: rename derives the result's
+        r = rename(f, old, "w_7")
+        want = all_vars(parse_formula(str(r)))        # fresh nodes, computed from scratch
+        assert r._av == want
+        assert all_vars(r) == want
+
+
+def test_annotation_vars_of_a_long_program_and_as_before():
+    """Iterative (a loop body of 3000 assignments passed the recursion limit), and the
+    variables of the annotations, exactly."""
+    from bench.speed import loop_formula
+    from dl.tactics.auto import annotation_vars
+    assert annotation_vars(loop_formula(3000)) == {"x"}
+    f = parse_formula("[{a := 1; {x' = v & true}@invariant(v >= w)}*@invariant(y > z)] q > 0")
+    assert annotation_vars(f) == {"v", "w", "y", "z"}
+    assert annotation_vars(parse_formula("[x := 1;] x > 0")) == set()

@@ -133,25 +133,48 @@ def annotation_vars(e) -> set[str]:
 _ANNOTATION_MEMO: dict[int, tuple[object, frozenset[str]]] = {}
 
 
-def _annotation_vars(x) -> frozenset[str]:
+def _annotation_vars(e) -> frozenset[str]:
+    """Bottom-up with an explicit stack, children first (a program of 10^4 statements must
+    not reach the recursion limit), each node's answer memoised."""
+    if len(_ANNOTATION_MEMO) > 200_000:     # bounded; cleared between questions, never during one
+        _ANNOTATION_MEMO.clear()
+    stack = [e]
+    while stack:
+        x = stack[-1]
+        if _memo_hit(x) is not None:
+            stack.pop()
+            continue
+        kids = _node_children(x)
+        pending = [y for y in kids if _memo_hit(y) is None]
+        if pending:
+            stack.extend(pending)
+            continue
+        stack.pop()
+        out: set[str] = set()
+        if isinstance(x, (Loop, ODE)):
+            for h in x.invariants:
+                out.update(all_vars(h))
+        for y in kids:
+            out |= _memo_hit(y)
+        _ANNOTATION_MEMO[id(x)] = (x, frozenset(out))
+    return _memo_hit(e)
+
+
+def _memo_hit(x) -> frozenset[str] | None:
     hit = _ANNOTATION_MEMO.get(id(x))
-    if hit is not None and hit[0] is x:
-        return hit[1]
-    out: set[str] = set()
-    if isinstance(x, (Loop, ODE)):
-        for h in x.invariants:
-            out.update(all_vars(h))
+    return hit[1] if hit is not None and hit[0] is x else None
+
+
+def _node_children(x) -> list:
+    """The syntax nodes among ``x``'s fields (inside tuples and pairs too)."""
+    kids = []
     for fld in getattr(x, "__dataclass_fields__", {}):
         v = getattr(x, fld)
         for item in (v if isinstance(v, tuple) else (v,)):
             for y in (item if isinstance(item, tuple) else (item,)):
                 if hasattr(y, "__dataclass_fields__"):
-                    out |= _annotation_vars(y)
-    if len(_ANNOTATION_MEMO) > 200_000:
-        _ANNOTATION_MEMO.clear()
-    result = frozenset(out)
-    _ANNOTATION_MEMO[id(x)] = (x, result)
-    return result
+                    kids.append(y)
+    return kids
 
 
 # ───────────────────────────── old(x): discrete ghosts ─────────────────────────────
