@@ -43,11 +43,11 @@ def check_index(seq: Sequent) -> None:
     """Every part of the index the sequent carries, and every answer it gives, is the plain
     recomputation's (an index not yet known is computed, and checked, too)."""
     if seq._ia is not None:
-        assert seq._ia == _plain(seq.ante)
+        assert seq._ia.as_dict() == _plain(seq.ante)
     if seq._is is not None:
-        assert seq._is == _plain(seq.succ)
+        assert seq._is.as_dict() == _plain(seq.succ)
     if seq._ta is not None:
-        assert seq._ta == _plain_classes(seq.ante)
+        assert seq._ta.as_dict() == _plain_classes(seq.ante)
     taken = frozenset().union(*(all_vars(f) for f in (*seq.ante, *seq.succ)))
     assert seq.names() == taken
     for n in taken | {"nobody", "x_999"}:
@@ -256,7 +256,7 @@ def test_the_index_of_a_removed_formula_is_gone():
     t = s.replace(-3).replace(-1)            # the last, then the first (a shift): recomputed
     assert not t.has_name("x_5")
     check_index(t)
-    assert _index_of([]) == {}
+    assert _index_of([]).as_dict() == {}
 
 
 @pytest.mark.parametrize("text", ATOMS + COMPOUND + ["[{x' = x_0, y' = x & x > 0}@invariant(x_0 > 0)] x' > 0",
@@ -280,3 +280,31 @@ def test_annotation_vars_of_a_long_program_and_as_before():
     f = parse_formula("[{a := 1; {x' = v & true}@invariant(v >= w)}*@invariant(y > z)] q > 0")
     assert annotation_vars(f) == {"v", "w", "y", "z"}
     assert annotation_vars(parse_formula("[x := 1;] x > 0")) == set()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_index_along_long_random_edit_runs(seed):
+    """Long enough for the index's overlay to be merged into a new base many times."""
+    rng = random.Random(1000 + seed)
+    seq = Sequent(tuple(rng.choice(POOL) for _ in range(30)), (rng.choice(POOL),))
+    seq.has_name("x")
+    seq.ante_positions(And)
+    merges = 0
+    for step in range(600):
+        before = seq._ia._base
+        f = lambda: rng.choice(POOL)  # noqa: E731
+        match rng.randrange(3):      # edits that keep positions: the index is derived throughout
+            case 0:
+                seq = seq.add_ante(f())
+            case 1:
+                seq = seq.replace(-(rng.randrange(len(seq.ante)) + 1), f())
+            case 2:
+                x = rng.choice(["x", "y", "x_0", "z"])
+                seq = seq._edited({i: rename(seq.ante[i], x, f"w_{step}")
+                                   for i in seq.mentioning(x)[0]}, {})
+        assert seq._ia is not None
+        merges += seq._ia._base is not before
+        if step % 10 == 0:
+            check_index(seq)
+    check_index(seq)
+    assert merges >= 3

@@ -61,10 +61,10 @@ class Sequent:
     # (where fresh_name starts counting); kept by assignb_eq, carried while names only grow
     _free: dict[str, int] | None = field(default=None, init=False, compare=False, repr=False)
     # name -> positions (0-based, on that side) of the formulas naming it; None until known
-    _ia: dict[str, frozenset[int]] | None = field(default=None, init=False, compare=False, repr=False)
-    _is: dict[str, frozenset[int]] | None = field(default=None, init=False, compare=False, repr=False)
+    _ia: "_Index | None" = field(default=None, init=False, compare=False, repr=False)
+    _is: "_Index | None" = field(default=None, init=False, compare=False, repr=False)
     # antecedent: formula class -> positions of the formulas of that class
-    _ta: dict[type, frozenset[int]] | None = field(default=None, init=False, compare=False, repr=False)
+    _ta: "_Index | None" = field(default=None, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ante", tuple(self.ante))
@@ -102,20 +102,10 @@ class Sequent:
         # when asked (a shift would renumber every position after i)
         stays = len(new) == 1 or i == len(side) - 1
         ix, tx = (self._is, None) if succ_side else (self._ia, self._ta)
-        if ix is not None and stays:
-            ix = ix.copy()
-            _move(ix, i, all_vars(old), all_vars(new[0]) if new else _NONE)
-            for j, g in enumerate(new[1:], i + 1):
-                _move(ix, j, _NONE, all_vars(g))
-        else:
-            ix = None
-        if tx is not None and stays:
-            tx = tx.copy()
-            _move(tx, i, _class(old), _class(new[0]) if new else _NONE)
-            for j, g in enumerate(new[1:], i + 1):
-                _move(tx, j, _NONE, _class(g))
-        else:
-            tx = None
+        ix = _delta(ix, [(i, all_vars(old))], list(enumerate(map(all_vars, new), i))) \
+            if ix is not None and stays else None
+        tx = _delta(tx, [(i, _class(old))], list(enumerate(map(_class, new), i))) \
+            if tx is not None and stays else None
         if succ_side:
             out = _make(self.ante, fs, self._ia, ix, self._ta)
         else:
@@ -169,8 +159,7 @@ class Sequent:
     def mentioning(self, name: str) -> tuple[list[int], list[int]]:
         """The 0-based antecedent and succedent positions of the formulas naming ``name``, in
         order."""
-        return (sorted(self._ante_index().get(name, ())),
-                sorted(self._succ_index().get(name, ())))
+        return sorted(self._ante_index().get(name)), sorted(self._succ_index().get(name))
 
     def ante_positions(self, *kinds: type) -> list[int]:
         """The 0-based antecedent positions of the formulas of the given syntax classes (exact
@@ -180,13 +169,13 @@ class Sequent:
             return [i for i, f in enumerate(self.ante) if type(f) in kinds]
         if self._ta is None:
             object.__setattr__(self, "_ta", _index_of(map(_class, self.ante)))
-        return sorted(frozenset().union(*(self._ta.get(k, ()) for k in kinds)))
+        return sorted(frozenset().union(*(self._ta.get(k) for k in kinds)))
 
     def names(self) -> frozenset[str]:
         """Every variable name in the sequent (free or bound)."""
         if self._names is None:
             object.__setattr__(self, "_names",
-                               frozenset(self._ante_index()).union(self._succ_index()))
+                               frozenset(self._ante_index().keys() | self._succ_index().keys()))
         return self._names
 
 
@@ -240,55 +229,79 @@ def _changed(fs: tuple, changes: dict[int, Formula] | None, add: tuple) -> tuple
 
 
 def _reindexed(ix, fs: tuple, changes: dict[int, Formula] | None, add: tuple, keys):
-    """``ix`` (the index of ``fs`` by ``keys``) after ``changes`` and ``add`` — a copy, with
-    work only for the formulas changed or added; None if ``ix`` is."""
-    if ix is None:
-        return None
-    if not changes and not add:
-        return ix                            # nothing changed: shared
+    """``ix`` (the index of ``fs`` by ``keys``) after ``changes`` and ``add``, with work only
+    for the formulas changed or added; None if ``ix`` is."""
+    if ix is None or (not changes and not add):
+        return ix                            # unknown, or nothing changed: shared
+    items = (changes or {}).items()
+    return _delta(ix, [(i, keys(fs[i])) for i, _ in items],
+                  [(i, keys(g)) for i, g in items] + list(enumerate(map(keys, add), len(fs))))
+
+
+def _delta(ix: "_Index", removed, added) -> "_Index":
+    """``ix`` with the positions of ``removed`` ((position, keys) pairs: the formula that was
+    there) taken out and those of ``added`` put in — one new value per key touched (a key
+    that loses one position and gains another, as x does at an assignment, stays)."""
     gone: dict = {}
     came: dict = {}
-    for i, g in (changes or {}).items():
-        before, after = keys(fs[i]), keys(g)
-        for k in before - after:
+    for i, ks in removed:
+        for k in ks:
             gone.setdefault(k, set()).add(i)
-        for k in after - before:
+    for i, ks in added:
+        for k in ks:
             came.setdefault(k, set()).add(i)
-    for j, g in enumerate(add, len(fs)):
-        for k in keys(g):
-            came.setdefault(k, set()).add(j)
-    ix = ix.copy()
-    # one update per key (a key that loses one position and gains another, as x does at an
-    # assignment, is not deleted and re-inserted: the copy stays compact)
-    for k in gone.keys() | came.keys():
-        ps = ix.get(k, _NONE).difference(gone.get(k, ())).union(came.get(k, ()))
-        if ps:
-            ix[k] = ps
-        else:
-            del ix[k]
-    return ix
+    return ix.updated({k: ix.get(k).difference(gone.get(k, ())).union(came.get(k, ()))
+                       for k in gone.keys() | came.keys()})
 
 
-def _move(ix: dict, i: int, before: frozenset, after: frozenset) -> None:
-    """In the index ``ix`` (a copy, changed in place), position ``i`` stops being listed under
-    the keys ``before`` and starts being listed under ``after``."""
-    for k in before - after:
-        ps = ix[k] - {i}
-        if ps:
-            ix[k] = ps
-        else:
-            del ix[k]
-    for k in after - before:
-        ix[k] = ix.get(k, _NONE) | {i}
+class _Index:
+    """A map from keys (names, or formula classes) to the frozenset of positions listed under
+    each, persistent: a *base* dict shared by the sequents derived from one another and a
+    small *overlay* of the keys changed since (an empty set in it: none left).  Deriving one
+    copies the overlay only; when it grows past about the square root of the base, the two
+    are merged into a new base.  So a step that changes a few formulas does not copy a map
+    as large as the antecedent (nor keep one alive per sequent of a long proof).  Never
+    changed once made."""
+    __slots__ = ("_base", "_top")
+
+    def __init__(self, base: dict, top: dict | None = None):
+        self._base = base                    # no empty values
+        self._top = top or {}
+
+    def get(self, key) -> frozenset:
+        v = self._top.get(key)
+        return self._base.get(key, _NONE) if v is None else v
+
+    def __contains__(self, key) -> bool:
+        return bool(self.get(key))
+
+    def keys(self) -> set:
+        out = set(self._base)
+        for k, v in self._top.items():
+            if v:
+                out.add(k)
+            else:
+                out.discard(k)
+        return out
+
+    def as_dict(self) -> dict:
+        return {k: self.get(k) for k in self.keys()}
+
+    def updated(self, changes: dict) -> "_Index":
+        top = {**self._top, **changes}
+        if len(top) <= 32 + 2 * int(len(self._base) ** 0.5):
+            return _Index(self._base, top)
+        base = {**self._base, **top}
+        return _Index({k: v for k, v in base.items() if v})
 
 
-def _index_of(keysets) -> dict:
+def _index_of(keysets) -> _Index:
     """key -> the positions whose key set holds it: the index computed from scratch."""
     out: dict = {}
     for i, ks in enumerate(keysets):
         for k in ks:
             out.setdefault(k, []).append(i)
-    return {k: frozenset(ps) for k, ps in out.items()}
+    return _Index({k: frozenset(ps) for k, ps in out.items()})
 
 
 @dataclass(frozen=True, slots=True)
