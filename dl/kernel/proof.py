@@ -169,7 +169,8 @@ class Sequent:
             return [i for i, f in enumerate(self.ante) if type(f) in kinds]
         if self._ta is None:
             object.__setattr__(self, "_ta", _index_of(map(_class, self.ante)))
-        return sorted(frozenset().union(*(self._ta.get(k) for k in kinds)))
+        hits = [self._ta.get(k) for k in kinds]
+        return sorted(frozenset().union(*hits)) if any(hits) else []
 
     def names(self) -> frozenset[str]:
         """Every variable name in the sequent (free or bound)."""
@@ -250,6 +251,8 @@ def _delta(ix: "_Index", removed, added) -> "_Index":
     for i, ks in added:
         for k in ks:
             came.setdefault(k, set()).add(i)
+    if not gone and not came:
+        return ix                            # no key touched (atoms in the class index)
     return ix.updated({k: ix.get(k).difference(gone.get(k, ())).union(came.get(k, ()))
                        for k in gone.keys() | came.keys()})
 
