@@ -204,7 +204,8 @@ def ode_formula(k: int):
     return Imply(conj(facts), Box(ODE(tuple(eqs), invariants=tuple(facts)), facts[-1]))
 
 
-def timed_auto(formula) -> tuple[float, float, bool]:
+def timed_auto(formula) -> tuple[float, float, bool, int]:
+    """(CPU seconds, z3 check seconds, proved, z3 questions) of ``auto`` on ``formula``."""
     from dl.tactics.auto import auto
     from dl.tactics.core import ProofSession
     _no_cache()
@@ -213,19 +214,20 @@ def timed_auto(formula) -> tuple[float, float, bool]:
         s = ProofSession(formula)
         auto(s)
         total = cpu() - start
-    return total, clock.seconds, s.proved
+    return total, clock.seconds, s.proved, clock.calls
 
 
 def _growth(name: str, build, sizes) -> None:
     rows = []
     for n in sizes:
-        total, z3s, proved = _best([timed_auto(build(n)) for _ in range(REPEAT)])
+        total, z3s, proved, calls = _best([timed_auto(build(n)) for _ in range(REPEAT)])
         rows.append((n, total, z3s, proved))
-        print(f"{name} n={n:4d}: {total:7.2f} s, z3 {100 * z3s / total:5.1f}%, "
-              f"{'proved' if proved else 'NOT proved'}  ({load()})")
-    (n1, t1, _, _), (n2, t2, z2, _) = rows[-2], rows[-1]
+        print(f"{name} n={n:4d}: {total:7.2f} s, z3 {100 * z3s / total:5.1f}% in {calls} "
+              f"questions, {'proved' if proved else 'NOT proved'}  ({load()})")
+    (n1, t1, z1, _), (n2, t2, z2, _) = rows[-2], rows[-1]
     print(f"{name}: t({n2})/t({n1}) = {t2 / t1:4.2f} (goal <= 2.2), z3 at n={n2}: "
-          f"{100 * z2 / t2:4.1f}% (goal >= 30%)")
+          f"{100 * z2 / t2:4.1f}% (goal >= 30%); of which ours (all but z3's check) "
+          f"{(t2 - z2) / (t1 - z1):4.2f}, z3's check {z2 / z1:4.2f}")
 
 
 def fig_loop() -> None:

@@ -337,9 +337,16 @@ def mentions_differential(e: Expr) -> bool:
 
 
 def _mentions_differential(e: Expr) -> bool:
+    # a subexpression answered before is not walked again (an ODE's domain grows by one
+    # conjunct per differential cut; walking all of it at each would cost k^2 for k cuts)
     stack = [e]
     while stack:
         x = stack.pop()
+        known = getattr(x, "_md", None)
+        if known is not None:
+            if known:
+                return True
+            continue
         if isinstance(x, (DiffVar, Differential)):
             return True
         stack.extend(reversed(_children(x)))
@@ -358,6 +365,11 @@ def _is_first_order(e: Formula) -> bool:
     stack = [e]
     while stack:
         x = stack.pop()
+        known = getattr(x, "_fo", None)      # answered before: exactly what the walk would find
+        if known is not None:
+            if not known:
+                return False
+            continue
         match x:
             case TrueF() | FalseF():
                 pass

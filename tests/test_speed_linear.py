@@ -308,3 +308,21 @@ def test_the_index_along_long_random_edit_runs(seed):
             check_index(seq)
     check_index(seq)
     assert merges >= 3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_memoised_answers_inside_a_walk_are_the_walk_s(seed):
+    """mentions_differential and is_first_order use the answers known for subformulas: the
+    same as a walk over fresh nodes, whatever was asked before."""
+    from dl.semantics import is_first_order, mentions_differential
+    rng = random.Random(seed)
+    pool = POOL + [parse_formula(t) for t in ("x' >= 0", "(x + y)' = 0", "[{x' = 1}] x' > 0")]
+    for _ in range(30):
+        parts = [rng.choice(pool) for _ in range(3)]
+        for p in parts[: rng.randrange(4)]:
+            mentions_differential(p)
+            is_first_order(p)
+        f = And(parts[0], Not(And(parts[1], parts[2])))
+        fresh = parse_formula(str(f))
+        assert mentions_differential(f) == mentions_differential(fresh)
+        assert is_first_order(f) == is_first_order(fresh)

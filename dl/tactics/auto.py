@@ -104,7 +104,7 @@ def assign(session: ProofSession, g: int, pos: int, f: Box) -> list[int]:
     """``[x:=e]P`` by substitution where admissible — unless an ``@invariant`` annotation
     inside P mentions x (a ghost such as ``x0 := x`` named in a loop invariant): then as the
     equation ``x = e``, so the annotation keeps talking about the assigned value."""
-    if f.program.name not in annotation_vars(f.body) and not _binds_first(f):
+    if not _binds_first(f) and f.program.name not in annotation_vars(f.body):
         try:
             return session.apply(g, "assignb", pos)
         except TacticFailed:
