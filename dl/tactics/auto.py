@@ -27,7 +27,7 @@ def auto(session: ProofSession, gid: int | None = None) -> None:
     steps = 0
     while work:
         g = work.pop()
-        if g not in session.goals():
+        if not session.is_open(g):
             continue
         steps += 1
         if steps > MAX_STEPS:

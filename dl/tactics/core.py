@@ -80,6 +80,10 @@ class ProofSession:
     def goals(self) -> list[int]:
         return list(self._ids)
 
+    def is_open(self, gid: int) -> bool:
+        """Is goal ``gid`` still open? (without copying the list of goals)"""
+        return gid in self._ids
+
     def sequent(self, gid: int) -> Sequent:
         return self.provable.subgoals[self._index(gid)]
 
