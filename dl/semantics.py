@@ -75,34 +75,22 @@ def free_vars(e: Expr) -> frozenset[str]:
 
     Memoised on the (immutable) node and computed bottom-up with an explicit stack, so shared
     subtrees are walked once and deep nesting cannot reach the recursion limit."""
-    try:
-        return e._fv
-    except AttributeError:
-        pass
+    known = getattr(e, "_fv", None)
+    if known is not None:
+        return known
     stack = [e]
     while stack:
         x = stack[-1]
-        try:
-            x._fv
+        if getattr(x, "_fv", None) is not None:
             stack.pop()
             continue
-        except AttributeError:
-            pass
-        pending = [c for c in _children_fv(x) if not _has(c, "_fv")]
+        pending = [c for c in _children_fv(x) if getattr(c, "_fv", None) is None]
         if pending:
             stack.extend(pending)
             continue
         stack.pop()
         object.__setattr__(x, "_fv", _free_vars_step(x))
     return e._fv
-
-
-def _has(e: Expr, slot: str) -> bool:
-    try:
-        getattr(e, slot)
-        return True
-    except AttributeError:
-        return False
 
 
 def _children_fv(e: Expr) -> tuple[Expr, ...]:
@@ -213,10 +201,10 @@ def _bottom_up(a: Program, slot: str, step):
     stack = [a]
     while stack:
         x = stack[-1]
-        if _has(x, slot):
+        if getattr(x, slot, None) is not None:
             stack.pop()
             continue
-        pending = [c for c in _program_parts(x) if not _has(c, slot)]
+        pending = [c for c in _program_parts(x) if getattr(c, slot, None) is None]
         if pending:
             stack.extend(pending)
             continue
