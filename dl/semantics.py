@@ -257,6 +257,8 @@ def all_vars(e: Expr) -> frozenset[str]:
 
 def _collect_names(e: Expr, out: set[str]) -> None:
     """The variable names a node itself names (its children are handled by the caller)."""
+    if type(e) in _NAMES_NOTHING:            # most nodes: no table of cases to go through
+        return
     match e:
         case Var(name) | DiffVar(name) | Assign(name, _) | AssignAny(name):
             out.add(name)
@@ -271,6 +273,12 @@ def _collect_names(e: Expr, out: set[str]) -> None:
             pass
         case _:
             _unknown(e)
+
+
+# the classes that name no variable themselves (the last ``pass`` case above)
+_NAMES_NOTHING = frozenset({Number, TrueF, FalseF, Differential, Neg, Apply, PredApply, Plus,
+                            Minus, Times, Divide, Power, Cmp, Not, Test, And, Or, Imply, Equiv,
+                            Box, Diamond, Compose, Choice, Loop})
 
 
 def function_symbols(e: Expr) -> frozenset[str]:
@@ -292,6 +300,14 @@ def function_symbols(e: Expr) -> frozenset[str]:
 
 
 def _children(e: Expr) -> tuple[Expr, ...]:
+    """The direct subexpressions of ``e``, left to right (the definition is
+    :func:`_children_of`; this reads the same from a table by the node's exact class, as the
+    memoised analyses ask it once per node of every new formula)."""
+    get = _CHILDREN_BY_CLASS.get(type(e))
+    return get(e) if get is not None else _children_of(e)
+
+
+def _children_of(e: Expr) -> tuple[Expr, ...]:
     match e:
         case Number() | Var() | DiffVar() | TrueF() | FalseF() | AssignAny():
             return ()
@@ -314,6 +330,22 @@ def _children(e: Expr) -> tuple[Expr, ...]:
         case ODE(eqs, q):
             return tuple(rhs for _, rhs in eqs) + (q,)
     _unknown(e)
+
+
+_none = lambda e: ()                       # noqa: E731
+_CHILDREN_BY_CLASS = {
+    Number: _none, Var: _none, DiffVar: _none, TrueF: _none, FalseF: _none, AssignAny: _none,
+    Differential: lambda e: (e.term,), Neg: lambda e: (e.arg,), Not: lambda e: (e.arg,),
+    Test: lambda e: (e.cond,),
+    Apply: lambda e: tuple(e.args), PredApply: lambda e: tuple(e.args),
+    **{c: (lambda e: (e.left, e.right)) for c in (Plus, Minus, Times, Divide, Power, Cmp, And,
+                                                   Or, Imply, Equiv, Choice)},
+    Compose: lambda e: (e.first, e.second),
+    Forall: lambda e: (e.body,), Exists: lambda e: (e.body,),
+    Box: lambda e: (e.program, e.body), Diamond: lambda e: (e.program, e.body),
+    Assign: lambda e: (e.term,), Loop: lambda e: (e.body,),
+    ODE: lambda e: tuple(rhs for _, rhs in e.equations) + (e.domain,),
+}
 
 
 def mentions_differential(e: Expr) -> bool:

@@ -326,3 +326,34 @@ def test_memoised_answers_inside_a_walk_are_the_walk_s(seed):
         fresh = parse_formula(str(f))
         assert mentions_differential(f) == mentions_differential(fresh)
         assert is_first_order(f) == is_first_order(fresh)
+
+
+def test_the_children_table_is_the_match_definition():
+    """``_children`` reads a table by class; ``_children_of`` is the match over node classes
+    it must agree with, node for node; ``_collect_names`` skips the classes naming nothing."""
+    from dl.semantics import _children, _children_of, _collect_names
+    from dl.syntax import Assign, AssignAny, DiffVar, ODE, Forall as All, Exists as Ex
+    texts = ATOMS + COMPOUND + [
+        "[{x' = x_0 * y, y' = -x & x > 0 & y < 1}] (x + y)' >= 0", "<{a := *; ?a > 0;}*> f(a, b) > 2",
+        "[{x := 1; ++ y := x / 2 ^ 3;}] (x - -y <= 3 <-> p(x))", "\\exists u [u := u;] u' = 1"]
+    seen = 0
+    for t in texts:
+        stack = [parse_formula(t)]
+        while stack:
+            x = stack.pop()
+            seen += 1
+            assert _children(x) == _children_of(x)
+            got: set = set()
+            _collect_names(x, got)
+            match x:
+                case Var(n) | DiffVar(n) | Assign(n, _) | AssignAny(n):
+                    want = {n}
+                case All(ns, _) | Ex(ns, _):
+                    want = set(ns)
+                case ODE(eqs, _):
+                    want = {v for v, _ in eqs}
+                case _:
+                    want = set()
+            assert got == want
+            stack.extend(_children_of(x))
+    assert seen > 100
