@@ -100,9 +100,18 @@ def _children_fv(e: Expr) -> tuple[Expr, ...]:
     return _children(e)
 
 
+# FV(l ∘ r) = FV(l) ∪ FV(r): the binary term operators, comparisons and connectives below
+_FV_OF_BOTH = frozenset({Plus, Minus, Times, Divide, Power, Cmp, And, Or, Imply, Equiv, Choice})
+
+
 def _free_vars_step(e: Expr) -> frozenset[str]:
     """FV of ``e`` from the (already computed) FV of its children — the table above."""
     fv = free_vars
+    kind = type(e)
+    if kind in _FV_OF_BOTH:                  # the commonest nodes, ahead of the case table
+        return fv(e.left) | fv(e.right)
+    if kind is Var:
+        return frozenset((e.name,))
     match e:
         case Number():
             return frozenset()
