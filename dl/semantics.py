@@ -246,6 +246,14 @@ def all_vars(e: Expr) -> frozenset[str]:
     known = getattr(e, "_av", None)
     if known is not None:
         return known
+    kids = _children(e)
+    avs = [getattr(c, "_av", None) for c in kids]
+    if None not in avs:                      # a new node over known ones: no stack
+        own: set[str] = set()
+        _collect_names(e, own)
+        out = frozenset(own).union(*avs)
+        object.__setattr__(e, "_av", out)
+        return out
     stack = [e]
     while stack:
         x = stack[-1]
