@@ -75,34 +75,22 @@ def free_vars(e: Expr) -> frozenset[str]:
 
     Memoised on the (immutable) node and computed bottom-up with an explicit stack, so shared
     subtrees are walked once and deep nesting cannot reach the recursion limit."""
-    try:
-        return e._fv
-    except AttributeError:
-        pass
+    known = getattr(e, "_fv", None)
+    if known is not None:
+        return known
     stack = [e]
     while stack:
         x = stack[-1]
-        try:
-            x._fv
+        if getattr(x, "_fv", None) is not None:
             stack.pop()
             continue
-        except AttributeError:
-            pass
-        pending = [c for c in _children_fv(x) if not _has(c, "_fv")]
+        pending = [c for c in _children_fv(x) if getattr(c, "_fv", None) is None]
         if pending:
             stack.extend(pending)
             continue
         stack.pop()
         object.__setattr__(x, "_fv", _free_vars_step(x))
     return e._fv
-
-
-def _has(e: Expr, slot: str) -> bool:
-    try:
-        getattr(e, slot)
-        return True
-    except AttributeError:
-        return False
 
 
 def _children_fv(e: Expr) -> tuple[Expr, ...]:
@@ -112,9 +100,18 @@ def _children_fv(e: Expr) -> tuple[Expr, ...]:
     return _children(e)
 
 
+# FV(l ∘ r) = FV(l) ∪ FV(r): the binary term operators, comparisons and connectives below
+_FV_OF_BOTH = frozenset({Plus, Minus, Times, Divide, Power, Cmp, And, Or, Imply, Equiv, Choice})
+
+
 def _free_vars_step(e: Expr) -> frozenset[str]:
     """FV of ``e`` from the (already computed) FV of its children — the table above."""
     fv = free_vars
+    kind = type(e)
+    if kind in _FV_OF_BOTH:                  # the commonest nodes, ahead of the case table
+        return fv(e.left) | fv(e.right)
+    if kind is Var:
+        return frozenset((e.name,))
     match e:
         case Number():
             return frozenset()
@@ -213,10 +210,10 @@ def _bottom_up(a: Program, slot: str, step):
     stack = [a]
     while stack:
         x = stack[-1]
-        if _has(x, slot):
+        if getattr(x, slot, None) is not None:
             stack.pop()
             continue
-        pending = [c for c in _program_parts(x) if not _has(c, slot)]
+        pending = [c for c in _program_parts(x) if getattr(c, slot, None) is None]
         if pending:
             stack.extend(pending)
             continue
@@ -246,33 +243,39 @@ def all_vars(e: Expr) -> frozenset[str]:
     """Every variable name occurring anywhere in ``e``, free or bound (``x'`` counts as ``x``).
 
     Memoised on the node, bottom-up with an explicit stack (as :func:`free_vars`)."""
-    try:
-        return e._av
-    except AttributeError:
-        pass
+    known = getattr(e, "_av", None)
+    if known is not None:
+        return known
+    kids = _children(e)
+    avs = [getattr(c, "_av", None) for c in kids]
+    if None not in avs:                      # a new node over known ones: no stack
+        own: set[str] = set()
+        _collect_names(e, own)
+        out = frozenset(own).union(*avs)
+        object.__setattr__(e, "_av", out)
+        return out
     stack = [e]
     while stack:
         x = stack[-1]
-        try:
-            x._av
+        if getattr(x, "_av", None) is not None:
             stack.pop()
             continue
-        except AttributeError:
-            pass
         kids = _children(x)
-        pending = [c for c in kids if not _has(c, "_av")]
-        if pending:
-            stack.extend(pending)
+        avs = [getattr(c, "_av", None) for c in kids]
+        if None in avs:
+            stack.extend(c for c, av in zip(kids, avs) if av is None)
             continue
         stack.pop()
         own: set[str] = set()
         _collect_names(x, own)
-        object.__setattr__(x, "_av", frozenset(own).union(*(c._av for c in kids)))
+        object.__setattr__(x, "_av", frozenset(own).union(*avs))
     return e._av
 
 
 def _collect_names(e: Expr, out: set[str]) -> None:
     """The variable names a node itself names (its children are handled by the caller)."""
+    if type(e) in _NAMES_NOTHING:            # most nodes: no table of cases to go through
+        return
     match e:
         case Var(name) | DiffVar(name) | Assign(name, _) | AssignAny(name):
             out.add(name)
@@ -287,6 +290,12 @@ def _collect_names(e: Expr, out: set[str]) -> None:
             pass
         case _:
             _unknown(e)
+
+
+# the classes that name no variable themselves (the last ``pass`` case above)
+_NAMES_NOTHING = frozenset({Number, TrueF, FalseF, Differential, Neg, Apply, PredApply, Plus,
+                            Minus, Times, Divide, Power, Cmp, Not, Test, And, Or, Imply, Equiv,
+                            Box, Diamond, Compose, Choice, Loop})
 
 
 def function_symbols(e: Expr) -> frozenset[str]:
@@ -308,6 +317,14 @@ def function_symbols(e: Expr) -> frozenset[str]:
 
 
 def _children(e: Expr) -> tuple[Expr, ...]:
+    """The direct subexpressions of ``e``, left to right (the definition is
+    :func:`_children_of`; this reads the same from a table by the node's exact class, as the
+    memoised analyses ask it once per node of every new formula)."""
+    get = _CHILDREN_BY_CLASS.get(type(e))
+    return get(e) if get is not None else _children_of(e)
+
+
+def _children_of(e: Expr) -> tuple[Expr, ...]:
     match e:
         case Number() | Var() | DiffVar() | TrueF() | FalseF() | AssignAny():
             return ()
@@ -332,6 +349,22 @@ def _children(e: Expr) -> tuple[Expr, ...]:
     _unknown(e)
 
 
+_none = lambda e: ()                       # noqa: E731
+_CHILDREN_BY_CLASS = {
+    Number: _none, Var: _none, DiffVar: _none, TrueF: _none, FalseF: _none, AssignAny: _none,
+    Differential: lambda e: (e.term,), Neg: lambda e: (e.arg,), Not: lambda e: (e.arg,),
+    Test: lambda e: (e.cond,),
+    Apply: lambda e: tuple(e.args), PredApply: lambda e: tuple(e.args),
+    **{c: (lambda e: (e.left, e.right)) for c in (Plus, Minus, Times, Divide, Power, Cmp, And,
+                                                   Or, Imply, Equiv, Choice)},
+    Compose: lambda e: (e.first, e.second),
+    Forall: lambda e: (e.body,), Exists: lambda e: (e.body,),
+    Box: lambda e: (e.program, e.body), Diamond: lambda e: (e.program, e.body),
+    Assign: lambda e: (e.term,), Loop: lambda e: (e.body,),
+    ODE: lambda e: tuple(rhs for _, rhs in e.equations) + (e.domain,),
+}
+
+
 def mentions_differential(e: Expr) -> bool:
     """Does ``e`` contain a differential symbol ``x'`` or a differential ``(t)'``?
 
@@ -341,9 +374,16 @@ def mentions_differential(e: Expr) -> bool:
 
 
 def _mentions_differential(e: Expr) -> bool:
+    # a subexpression answered before is not walked again (an ODE's domain grows by one
+    # conjunct per differential cut; walking all of it at each would cost k^2 for k cuts)
     stack = [e]
     while stack:
         x = stack.pop()
+        known = getattr(x, "_md", None)
+        if known is not None:
+            if known:
+                return True
+            continue
         if isinstance(x, (DiffVar, Differential)):
             return True
         stack.extend(reversed(_children(x)))
@@ -362,6 +402,11 @@ def _is_first_order(e: Formula) -> bool:
     stack = [e]
     while stack:
         x = stack.pop()
+        known = getattr(x, "_fo", None)      # answered before: exactly what the walk would find
+        if known is not None:
+            if not known:
+                return False
+            continue
         match x:
             case TrueF() | FalseF():
                 pass
@@ -533,7 +578,18 @@ def rename(e: Expr, old: str, new: str) -> Expr:
 
     This is sound whenever ``new`` does not occur in ``e`` at all: it is a bijective renaming
     of the state space.  Callers (the kernel) check that ``new`` is fresh.
-    """
+
+    When ``e``'s names are known and ``new`` is not among them, the result's names are
+    ``e``'s with ``old`` traded for ``new``, exactly; they are kept on the result (the kernel
+    renames one formula per assignment and then asks for its names)."""
+    out = _rename(e, old, new)
+    av = getattr(e, "_av", None)
+    if av is not None and new not in av and out is not e and getattr(out, "_av", None) is None:
+        object.__setattr__(out, "_av", (av - {old}) | {new} if old in av else av)
+    return out
+
+
+def _rename(e: Expr, old: str, new: str) -> Expr:
     def r(n: str) -> str:
         return new if n == old else n
 
@@ -545,36 +601,36 @@ def rename(e: Expr, old: str, new: str) -> Expr:
         case DiffVar(name):
             return DiffVar(r(name))
         case Differential(t):
-            return Differential(rename(t, old, new))
+            return Differential(_rename(t, old, new))
         case Apply(name, args):
-            return Apply(name, tuple(rename(x, old, new) for x in args))
+            return Apply(name, tuple(_rename(x, old, new) for x in args))
         case PredApply(name, args):
-            return PredApply(name, tuple(rename(x, old, new) for x in args))
+            return PredApply(name, tuple(_rename(x, old, new) for x in args))
         case Neg(t):
-            return Neg(rename(t, old, new))
+            return Neg(_rename(t, old, new))
         case Plus(a, b) | Minus(a, b) | Times(a, b) | Divide(a, b) | Power(a, b):
-            return type(e)(rename(a, old, new), rename(b, old, new))
+            return type(e)(_rename(a, old, new), _rename(b, old, new))
         case Cmp(op, a, b):
-            return Cmp(op, rename(a, old, new), rename(b, old, new))
+            return Cmp(op, _rename(a, old, new), _rename(b, old, new))
         case Not(p):
-            return Not(rename(p, old, new))
+            return Not(_rename(p, old, new))
         case And(a, b) | Or(a, b) | Imply(a, b) | Equiv(a, b) | Compose(a, b) | Choice(a, b):
-            return type(e)(rename(a, old, new), rename(b, old, new))
+            return type(e)(_rename(a, old, new), _rename(b, old, new))
         case Forall(names, body) | Exists(names, body):
-            return type(e)(tuple(r(n) for n in names), rename(body, old, new))
+            return type(e)(tuple(r(n) for n in names), _rename(body, old, new))
         case Box(a, p) | Diamond(a, p):
-            return type(e)(rename(a, old, new), rename(p, old, new))
+            return type(e)(_rename(a, old, new), _rename(p, old, new))
         case Assign(x, t):
-            return Assign(r(x), rename(t, old, new))
+            return Assign(r(x), _rename(t, old, new))
         case AssignAny(x):
             return AssignAny(r(x))
         case Test(q):
-            return Test(rename(q, old, new))
+            return Test(_rename(q, old, new))
         case Loop(a, invs):
-            return Loop(rename(a, old, new), tuple(rename(j, old, new) for j in invs))
+            return Loop(_rename(a, old, new), tuple(_rename(j, old, new) for j in invs))
         case ODE(eqs, q, invs):
-            return ODE(tuple((r(x), rename(t, old, new)) for x, t in eqs), rename(q, old, new),
-                       tuple(rename(c, old, new) for c in invs))
+            return ODE(tuple((r(x), _rename(t, old, new)) for x, t in eqs), _rename(q, old, new),
+                       tuple(_rename(c, old, new) for c in invs))
     _unknown(e)
 
 

@@ -27,7 +27,7 @@ def auto(session: ProofSession, gid: int | None = None) -> None:
     steps = 0
     while work:
         g = work.pop()
-        if g not in session.goals():
+        if not session.is_open(g):
             continue
         steps += 1
         if steps > MAX_STEPS:
@@ -42,22 +42,17 @@ def _short(f: Formula, limit: int = 48) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
-_FLATTEN = frozenset({And, Exists, Not})
+_FLATTEN = {And: "andL", Exists: "existsL", Not: "notL"}
 
 
 def _step(session: ProofSession, g: int) -> list[int]:
     """One decomposition step on goal g; returns the goals to continue with."""
     seq = session.sequent(g)
-    # antecedent: flatten conjunctions and existentials first (the type test is one C-level
-    # pass; the antecedent of a long program holds one equation per assignment)
-    for i, f in (enumerate(seq.ante) if not _FLATTEN.isdisjoint(map(type, seq.ante)) else ()):
-        pos = -(i + 1)
-        if isinstance(f, And):
-            return session.apply(g, "andL", pos)
-        if isinstance(f, Exists):
-            return session.apply(g, "existsL", pos)
-        if isinstance(f, Not):
-            return session.apply(g, "notL", pos)
+    # antecedent: flatten conjunctions and existentials first, the first such formula (the
+    # sequent's index lists them by class: the antecedent of a long program holds one
+    # equation per assignment, and a scan would cost that much at every step)
+    for i in seq.ante_positions(*_FLATTEN)[:1]:
+        return session.apply(g, _FLATTEN[type(seq.ante[i])], -(i + 1))
     for i, f in enumerate(seq.succ):
         pos = i + 1
         match f:
@@ -109,12 +104,21 @@ def assign(session: ProofSession, g: int, pos: int, f: Box) -> list[int]:
     """``[x:=e]P`` by substitution where admissible — unless an ``@invariant`` annotation
     inside P mentions x (a ghost such as ``x0 := x`` named in a loop invariant): then as the
     equation ``x = e``, so the annotation keeps talking about the assigned value."""
-    if f.program.name not in annotation_vars(f.body):
+    if not _binds_first(f) and f.program.name not in annotation_vars(f.body):
         try:
             return session.apply(g, "assignb", pos)
         except TacticFailed:
             pass
     return session.apply(g, "assignb_eq", pos)
+
+
+def _binds_first(f: Box) -> bool:
+    """Would ``assignb`` refuse ``[x:=e][a]Q`` because ``a`` binds ``x``, which ``[a]Q`` reads?
+    Exactly the first clash the substitution meets (``[a;b]P`` after composeb, at every
+    assignment of a long program), found without building and catching the refusal."""
+    x, body = f.program.name, f.body
+    return isinstance(body, (Box, Diamond)) and x in free_vars(body) and \
+        x in bound_vars(body.program)
 
 
 def annotation_vars(e) -> set[str]:
@@ -129,25 +133,48 @@ def annotation_vars(e) -> set[str]:
 _ANNOTATION_MEMO: dict[int, tuple[object, frozenset[str]]] = {}
 
 
-def _annotation_vars(x) -> frozenset[str]:
+def _annotation_vars(e) -> frozenset[str]:
+    """Bottom-up with an explicit stack, children first (a program of 10^4 statements must
+    not reach the recursion limit), each node's answer memoised."""
+    if len(_ANNOTATION_MEMO) > 200_000:     # bounded; cleared between questions, never during one
+        _ANNOTATION_MEMO.clear()
+    stack = [e]
+    while stack:
+        x = stack[-1]
+        if _memo_hit(x) is not None:
+            stack.pop()
+            continue
+        kids = _node_children(x)
+        pending = [y for y in kids if _memo_hit(y) is None]
+        if pending:
+            stack.extend(pending)
+            continue
+        stack.pop()
+        out: set[str] = set()
+        if isinstance(x, (Loop, ODE)):
+            for h in x.invariants:
+                out.update(all_vars(h))
+        for y in kids:
+            out |= _memo_hit(y)
+        _ANNOTATION_MEMO[id(x)] = (x, frozenset(out))
+    return _memo_hit(e)
+
+
+def _memo_hit(x) -> frozenset[str] | None:
     hit = _ANNOTATION_MEMO.get(id(x))
-    if hit is not None and hit[0] is x:
-        return hit[1]
-    out: set[str] = set()
-    if isinstance(x, (Loop, ODE)):
-        for h in x.invariants:
-            out.update(all_vars(h))
+    return hit[1] if hit is not None and hit[0] is x else None
+
+
+def _node_children(x) -> list:
+    """The syntax nodes among ``x``'s fields (inside tuples and pairs too)."""
+    kids = []
     for fld in getattr(x, "__dataclass_fields__", {}):
         v = getattr(x, fld)
         for item in (v if isinstance(v, tuple) else (v,)):
             for y in (item if isinstance(item, tuple) else (item,)):
                 if hasattr(y, "__dataclass_fields__"):
-                    out |= _annotation_vars(y)
-    if len(_ANNOTATION_MEMO) > 200_000:
-        _ANNOTATION_MEMO.clear()
-    result = frozenset(out)
-    _ANNOTATION_MEMO[id(x)] = (x, result)
-    return result
+                    kids.append(y)
+    return kids
 
 
 # ───────────────────────────── old(x): discrete ghosts ─────────────────────────────
