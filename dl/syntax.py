@@ -1,9 +1,20 @@
 """The syntax of differential dynamic logic (dL): terms, formulas, hybrid programs.
 
-Every node is an immutable (frozen, slotted) dataclass.  Constructors check their own
-invariants with real exceptions, so an ill-formed tree cannot exist: an ODE has no duplicate
-variables and no primes on its right-hand sides, a number is an exact rational, a name is a
-well-formed identifier.
+Every node is an immutable, slotted object with one class per dL constructor.  Constructors
+check their own invariants with real exceptions, so an ill-formed tree cannot exist: an ODE
+has no duplicate variables and no primes on its right-hand sides, a number is an exact
+rational, a name is a well-formed identifier.
+
+The classes are written by hand rather than made by ``@dataclass``: generating their methods
+cost as much time at import as all of ``import z3`` (every ``dl`` command pays it), while a
+hand-written ``__init__`` is also faster per node.  They behave as the frozen slotted
+dataclasses they were: keyword or positional construction, assignment raises
+``dataclasses.FrozenInstanceError``, ``repr`` shows every field, ``__match_args__`` for
+``match``, pickling carries the fields only, and ``dataclasses.fields``/``replace``/
+``is_dataclass`` and ``__dataclass_fields__`` work (made on first use).  Each node class
+lists its fields in ``_fields`` (constructor order) and the ones that take part in
+equality in ``_compared``, as ``namedtuple`` does; ``tests/test_speed_syntax.py`` checks
+every class against that list.
 
 Grammar (Platzer, *Logical Foundations of Cyber-Physical Systems*, ch. 2-5)::
 
@@ -19,7 +30,6 @@ the same program as ``{a}*``, and the kernel never reads them.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 from fractions import Fraction
 
 __all__ = [
@@ -42,21 +52,31 @@ class SyntaxInvariantError(ValueError):
 # a name by its kind (v_, b<N>_, f<N>_, p<N>_), so underscores cannot make names collide there.
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*_?\Z")
 
+# names (exact ``str`` objects only) already checked: a program has few distinct names and
+# every substitution or renaming builds its variables again, so the pattern is matched once
+_CHECKED_NAMES: set[str] = set()
+
 
 def check_name(name: object) -> str:
     """Return ``name`` if it is a dL identifier (``x``, ``lv``, ``x_0``, ``x_post``, ``T_``),
     else raise."""
+    if type(name) is str and name in _CHECKED_NAMES:
+        return name
     if not isinstance(name, str) or not _NAME.match(name):
         raise SyntaxInvariantError(f"not a valid identifier: {name!r}")
+    if type(name) is str:       # a str subclass could hash or compare as some other name
+        if len(_CHECKED_NAMES) > 100_000:
+            _CHECKED_NAMES.clear()
+        _CHECKED_NAMES.add(name)
     return name
 
 
-def _check(kind: type, value: object, what: str) -> None:
+def _refuse(kind: type, value: object, what: str):
+    """Raise for a field value that is not a node of ``kind`` from this module."""
     if not isinstance(value, kind):
         raise SyntaxInvariantError(f"{what} must be a {kind.__name__}, got {value!r}")
-    if type(value).__module__ != __name__:
-        # a subclass from elsewhere could redefine equality (e.g. make `close` match anything)
-        raise SyntaxInvariantError(f"{what} must be a node of dl.syntax, not {type(value).__name__}")
+    # a subclass from elsewhere could redefine equality (e.g. make `close` match anything)
+    raise SyntaxInvariantError(f"{what} must be a node of dl.syntax, not {type(value).__name__}")
 
 
 def memoised(e: "Expr", slot: str, compute):
@@ -72,25 +92,105 @@ def memoised(e: "Expr", slot: str, compute):
 
 def is_node(value: object) -> bool:
     """Is ``value`` one of this module's own syntax nodes (not a subclass from elsewhere)?"""
-    return isinstance(value, Expr) and type(value).__module__ == __name__
+    return type(value) in _NODE_TYPES
+
+
+_set = object.__setattr__       # how constructors fill the fields of a frozen node
+
+
+class _DataclassView:
+    """``__dataclass_fields__`` and ``__dataclass_params__`` of a node class, so that
+    ``dataclasses.fields``, ``replace``, ``is_dataclass``, a ``@dataclass`` subclass and code
+    that iterates the field names see what they saw when the classes were frozen dataclasses:
+    the fields of ``_fields`` with their types, defaults and ``compare`` flags.  Made on first
+    use (``import dataclasses`` and one shadow class whose methods are not generated), then
+    kept on the class; the abstract ``Expr``/``Term``/``Formula``/``Program`` have none."""
+
+    def __init__(self, attribute: str):
+        self.attribute = attribute
+
+    def __get__(self, obj, cls):
+        names = cls.__dict__.get("_fields") if cls in _NODE_TYPES else getattr(cls, "_fields", None)
+        if names is None:
+            raise AttributeError(self.attribute)
+        import dataclasses
+        init = getattr(cls.__init__, "__code__", None)      # TRUE and FALSE take no arguments
+        params = init.co_varnames[1:init.co_argcount] if init else ()
+        defaults = dict(zip(reversed(params), reversed(getattr(cls.__init__, "__defaults__", None) or ())))
+        spec = []
+        for n in names:
+            options = {"compare": n in cls._compared}
+            if n in defaults:
+                options["default"] = defaults[n]
+            spec.append((n, cls._annotations[n], dataclasses.field(**options)))
+        shadow = dataclasses.make_dataclass(cls.__name__, spec, init=False, repr=False,
+                                            eq=False, match_args=False,
+                                            namespace={"__doc__": cls.__doc__ or cls.__name__})
+        type.__setattr__(cls, "__dataclass_fields__", shadow.__dataclass_fields__)
+        type.__setattr__(cls, "__dataclass_params__", _frozen_params())
+        return cls.__dict__[self.attribute]
+
+
+def _frozen_params():
+    """The parameters every node class had as a dataclass (init, repr, frozen; no eq)."""
+    global _FROZEN_PARAMS
+    if _FROZEN_PARAMS is None:
+        import dataclasses
+        _FROZEN_PARAMS = dataclasses.make_dataclass(
+            "_Frozen", [], init=True, repr=True, eq=False, frozen=True).__dataclass_params__
+    return _FROZEN_PARAMS
+
+
+_FROZEN_PARAMS = None
 
 
 class Expr:
     """Any dL expression.  ``str(e)`` prints it in KeYmaera X (.kyx) syntax.
 
-    Equality and hashing are structural over the fields that take part in comparison (not the
-    ``@invariant`` hints), and *iterative*: a formula nested 10^4 deep compares and hashes
-    without reaching Python's recursion limit.  A node's hash is computed once and kept in a
-    slot; so are the results of the static-semantics traversals (``dl.semantics`` fills the
-    ``_fv``/``_av``/``_bv``/``_mbv``/``_fo``/``_md`` slots, ``dl.printer`` the ``_pp`` slot with the node's
-    printed text).  These caches are invisible: they are no dataclass
-    fields, take no part in equality, printing or pickling, and a node stays immutable.
+    Equality and hashing are structural over the fields that take part in comparison
+    (``_compared``: not the ``@invariant`` hints), and *iterative*: a formula nested 10^4
+    deep compares and hashes without reaching Python's recursion limit.  A node's hash is
+    computed once and kept in a slot; so are the results of the static-semantics traversals
+    (``dl.semantics`` fills the ``_fv``/``_av``/``_bv``/``_mbv``/``_fo``/``_md`` slots,
+    ``dl.printer`` the ``_pp`` slot with the node's printed text).  These caches are
+    invisible: they are no fields, take no part in equality, printing or pickling, and a
+    node stays immutable.
     """
     __slots__ = ("_hash", "_fv", "_av", "_bv", "_mbv", "_fo", "_md", "_pp")
+    __dataclass_fields__ = _DataclassView("__dataclass_fields__")
+    __dataclass_params__ = _DataclassView("__dataclass_params__")
+
+    def __setattr__(self, name: str, value) -> None:
+        # as a frozen dataclass: a node of this module refuses every assignment
+        if type(self) in _NODE_TYPES or name in self._fields:
+            from dataclasses import FrozenInstanceError
+            raise FrozenInstanceError(f"cannot assign to field {name!r}")
+        object.__setattr__(self, name, value)
+
+    def __delattr__(self, name: str) -> None:
+        if type(self) in _NODE_TYPES or name in self._fields:
+            from dataclasses import FrozenInstanceError
+            raise FrozenInstanceError(f"cannot delete field {name!r}")
+        object.__delattr__(self, name)
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{n}={getattr(self, n)!r}" for n in self._fields)
+        return f"{type(self).__qualname__}({fields})"
+
+    # pickling and copying carry the fields only (not the caches), as a frozen slotted
+    # dataclass's do: the state is the list of field values in ``_fields`` order
+    def __getstate__(self) -> list:
+        return [getattr(self, n) for n in self._fields]
+
+    def __setstate__(self, state: list) -> None:
+        for n, v in zip(self._fields, state):
+            _set(self, n, v)
 
     def __hash__(self) -> int:
-        h = getattr(self, "_hash", None)
-        return h if h is not None else _hash_node(self)
+        try:
+            return self._hash
+        except AttributeError:
+            return _hash_node(self)
 
     def __eq__(self, other) -> bool:
         if self is other:
@@ -129,110 +229,151 @@ class Program(Expr):
     __slots__ = ()
 
 
+def _node(cls=None, *, uncompared: tuple[str, ...] = ()):
+    """Declare a node class: its fields are its (and its bases') annotations in order, each a
+    slot of the class or of a base; ``uncompared`` fields (annotations) take no part in
+    equality or hashing."""
+    def declare(cls):
+        annotations: dict[str, str] = {}
+        for klass in reversed(cls.__mro__):
+            annotations.update(klass.__dict__.get("__annotations__", {}))
+        fields = tuple(annotations)
+        slots = {s for klass in cls.__mro__ for s in klass.__dict__.get("__slots__", ())}
+        if not slots.issuperset(fields):       # a field without a slot would be a class attribute
+            raise TypeError(f"{cls.__name__}: fields {fields} need slots")
+        cls._annotations = annotations
+        cls._fields = fields
+        cls._compared = tuple(f for f in fields if f not in uncompared)
+        cls.__match_args__ = fields
+        return cls
+    return declare if cls is None else declare(cls)
+
+
 # ───────────────────────────── terms ─────────────────────────────
 
-@dataclass(frozen=True, slots=True, repr=False, eq=False)
+@_node
 class Number(Term):
     """An exact rational constant.  Floats are refused: ``0.1`` is not a binary fraction."""
+    __slots__ = ("value",)
     value: Fraction
 
-    def __post_init__(self) -> None:
-        v = self.value
-        if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
-            raise SyntaxInvariantError(f"a Number needs an int or Fraction, got {v!r}")
-        object.__setattr__(self, "value", Fraction(v))
+    def __init__(self, value: Fraction) -> None:
+        if type(value) is not Fraction:
+            if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
+                raise SyntaxInvariantError(f"a Number needs an int or Fraction, got {value!r}")
+            value = Fraction(value)
+        _set(self, "value", value)
 
     def __repr__(self) -> str:
         return f"Number({self.value})"
 
 
-@dataclass(frozen=True, slots=True, repr=False, eq=False)
+@_node
 class Var(Term):
     """A (program) variable."""
+    __slots__ = ("name",)
     name: str
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
+    def __init__(self, name: str) -> None:
+        _set(self, "name", check_name(name))
 
     def __repr__(self) -> str:
         return f"Var({self.name})"
 
 
-@dataclass(frozen=True, slots=True, repr=False, eq=False)
+@_node
 class DiffVar(Term):
     """The differential symbol ``x'`` of a variable ``x``."""
+    __slots__ = ("name",)
     name: str
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
+    def __init__(self, name: str) -> None:
+        _set(self, "name", check_name(name))
 
     def __repr__(self) -> str:
         return f"DiffVar({self.name})"
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Differential(Term):
     """The differential ``(e)'`` of a term."""
+    __slots__ = ("term",)
     term: Term
 
-    def __post_init__(self) -> None:
-        _check(Term, self.term, "the argument of (.)'")
+    def __init__(self, term: Term) -> None:
+        if type(term) not in _TERM_TYPES:
+            _refuse(Term, term, "the argument of (.)'")
+        _set(self, "term", term)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Apply(Term):
     """A function symbol applied to arguments; ``c()`` is a constant symbol."""
+    __slots__ = ("name", "args")
     name: str
-    args: tuple[Term, ...] = ()
+    args: tuple[Term, ...]
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
-        object.__setattr__(self, "args", tuple(self.args))
-        for a in self.args:
-            _check(Term, a, f"an argument of {self.name}")
+    def __init__(self, name: str, args: tuple[Term, ...] = ()) -> None:
+        check_name(name)
+        args = tuple(args)
+        for a in args:
+            if type(a) not in _TERM_TYPES:
+                _refuse(Term, a, f"an argument of {name}")
+        _set(self, "name", name)
+        _set(self, "args", args)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Neg(Term):
+    __slots__ = ("arg",)
     arg: Term
 
-    def __post_init__(self) -> None:
-        _check(Term, self.arg, "the argument of -")
+    def __init__(self, arg: Term) -> None:
+        if type(arg) not in _TERM_TYPES:
+            _refuse(Term, arg, "the argument of -")
+        _set(self, "arg", arg)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class _BinaryTerm(Term):
+    __slots__ = ("left", "right")
     left: Term
     right: Term
 
-    def __post_init__(self) -> None:
-        _check(Term, self.left, f"the left operand of {type(self).__name__}")
-        _check(Term, self.right, f"the right operand of {type(self).__name__}")
+    def __init__(self, left: Term, right: Term) -> None:
+        if type(left) not in _TERM_TYPES:
+            _refuse(Term, left, f"the left operand of {type(self).__name__}")
+        if type(right) not in _TERM_TYPES:
+            _refuse(Term, right, f"the right operand of {type(self).__name__}")
+        _set(self, "left", left)
+        _set(self, "right", right)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Plus(_BinaryTerm):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Minus(_BinaryTerm):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Times(_BinaryTerm):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Divide(_BinaryTerm):
     """``left / right``.  Its value where ``right = 0`` is unspecified; no proof may rely on it."""
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Power(_BinaryTerm):
     """``left ^ right``."""
+    __slots__ = ()
 
 
 def num(value: int | Fraction | str) -> Number:
@@ -245,14 +386,18 @@ def num(value: int | Fraction | str) -> Number:
 COMPARISONS = ("=", "!=", "<", "<=", ">", ">=")
 
 
-@dataclass(frozen=True, slots=True, repr=False, eq=False)
+@_node
 class TrueF(Formula):
+    __slots__ = ()
+
     def __repr__(self) -> str:
         return "TRUE"
 
 
-@dataclass(frozen=True, slots=True, repr=False, eq=False)
+@_node
 class FalseF(Formula):
+    __slots__ = ()
+
     def __repr__(self) -> str:
         return "FALSE"
 
@@ -261,116 +406,144 @@ TRUE = TrueF()
 FALSE = FalseF()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Cmp(Formula):
     """A comparison ``left op right`` with ``op`` one of ``= != < <= > >=``."""
+    __slots__ = ("op", "left", "right")
     op: str
     left: Term
     right: Term
 
-    def __post_init__(self) -> None:
-        if self.op not in COMPARISONS:
-            raise SyntaxInvariantError(f"unknown comparison {self.op!r}")
-        _check(Term, self.left, "the left side of a comparison")
-        _check(Term, self.right, "the right side of a comparison")
+    def __init__(self, op: str, left: Term, right: Term) -> None:
+        if op not in COMPARISONS:
+            raise SyntaxInvariantError(f"unknown comparison {op!r}")
+        if type(left) not in _TERM_TYPES:
+            _refuse(Term, left, "the left side of a comparison")
+        if type(right) not in _TERM_TYPES:
+            _refuse(Term, right, "the right side of a comparison")
+        _set(self, "op", op)
+        _set(self, "left", left)
+        _set(self, "right", right)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class PredApply(Formula):
     """A predicate symbol applied to arguments (``safe(d)``); ``p()`` is a propositional constant."""
+    __slots__ = ("name", "args")
     name: str
-    args: tuple[Term, ...] = ()
+    args: tuple[Term, ...]
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
-        object.__setattr__(self, "args", tuple(self.args))
-        for a in self.args:
-            _check(Term, a, f"an argument of {self.name}")
+    def __init__(self, name: str, args: tuple[Term, ...] = ()) -> None:
+        check_name(name)
+        args = tuple(args)
+        for a in args:
+            if type(a) not in _TERM_TYPES:
+                _refuse(Term, a, f"an argument of {name}")
+        _set(self, "name", name)
+        _set(self, "args", args)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Not(Formula):
+    __slots__ = ("arg",)
     arg: Formula
 
-    def __post_init__(self) -> None:
-        _check(Formula, self.arg, "the argument of !")
+    def __init__(self, arg: Formula) -> None:
+        if type(arg) not in _FORMULA_TYPES:
+            _refuse(Formula, arg, "the argument of !")
+        _set(self, "arg", arg)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class _BinaryFormula(Formula):
+    __slots__ = ("left", "right")
     left: Formula
     right: Formula
 
-    def __post_init__(self) -> None:
-        _check(Formula, self.left, f"the left operand of {type(self).__name__}")
-        _check(Formula, self.right, f"the right operand of {type(self).__name__}")
+    def __init__(self, left: Formula, right: Formula) -> None:
+        if type(left) not in _FORMULA_TYPES:
+            _refuse(Formula, left, f"the left operand of {type(self).__name__}")
+        if type(right) not in _FORMULA_TYPES:
+            _refuse(Formula, right, f"the right operand of {type(self).__name__}")
+        _set(self, "left", left)
+        _set(self, "right", right)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class And(_BinaryFormula):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Or(_BinaryFormula):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Imply(_BinaryFormula):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Equiv(_BinaryFormula):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class _Quantifier(Formula):
+    __slots__ = ("names", "body")
     names: tuple[str, ...]
     body: Formula
 
-    def __post_init__(self) -> None:
-        names = (self.names,) if isinstance(self.names, str) else tuple(self.names)
+    def __init__(self, names: tuple[str, ...], body: Formula) -> None:
+        names = (names,) if isinstance(names, str) else tuple(names)
         if not names:
             raise SyntaxInvariantError("a quantifier binds at least one variable")
         for n in names:
             check_name(n)
         if len(set(names)) != len(names):
             raise SyntaxInvariantError(f"a quantifier binds {names} twice")
-        object.__setattr__(self, "names", names)
-        _check(Formula, self.body, "the body of a quantifier")
+        if type(body) not in _FORMULA_TYPES:
+            _refuse(Formula, body, "the body of a quantifier")
+        _set(self, "names", names)
+        _set(self, "body", body)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Forall(_Quantifier):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Exists(_Quantifier):
-    pass
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class _Modality(Formula):
+    __slots__ = ("program", "body")
     program: Program
     body: Formula
 
-    def __post_init__(self) -> None:
-        _check(Program, self.program, "the program of a modality")
-        _check(Formula, self.body, "the postcondition of a modality")
+    def __init__(self, program: Program, body: Formula) -> None:
+        if type(program) not in _PROGRAM_TYPES:
+            _refuse(Program, program, "the program of a modality")
+        if type(body) not in _FORMULA_TYPES:
+            _refuse(Formula, body, "the postcondition of a modality")
+        _set(self, "program", program)
+        _set(self, "body", body)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Box(_Modality):
     """``[a]P``: after every run of ``a``, ``P`` holds."""
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Diamond(_Modality):
     """``<a>P``: after some run of ``a``, ``P`` holds."""
+    __slots__ = ()
 
 
 def conj(formulas) -> Formula:
@@ -403,83 +576,108 @@ def _no_differentials(e: Expr, where: str) -> None:
         raise SyntaxInvariantError(f"{where} may not contain differentials (primes)")
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Assign(Program):
     """``x := e``."""
+    __slots__ = ("name", "term")
     name: str
     term: Term
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
-        _check(Term, self.term, "the right side of :=")
+    def __init__(self, name: str, term: Term) -> None:
+        check_name(name)
+        if type(term) not in _TERM_TYPES:
+            _refuse(Term, term, "the right side of :=")
+        _set(self, "name", name)
+        _set(self, "term", term)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class AssignAny(Program):
     """``x := *`` — nondeterministic assignment of any real."""
+    __slots__ = ("name",)
     name: str
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
+    def __init__(self, name: str) -> None:
+        _set(self, "name", check_name(name))
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Test(Program):
     """``?P``."""
+    __slots__ = ("cond",)
     cond: Formula
 
-    def __post_init__(self) -> None:
-        _check(Formula, self.cond, "the condition of ?")
+    def __init__(self, cond: Formula) -> None:
+        if type(cond) not in _FORMULA_TYPES:
+            _refuse(Formula, cond, "the condition of ?")
+        _set(self, "cond", cond)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Compose(Program):
     """``a; b``."""
+    __slots__ = ("first", "second")
     first: Program
     second: Program
 
-    def __post_init__(self) -> None:
-        _check(Program, self.first, "the first part of ;")
-        _check(Program, self.second, "the second part of ;")
+    def __init__(self, first: Program, second: Program) -> None:
+        if type(first) not in _PROGRAM_TYPES:
+            _refuse(Program, first, "the first part of ;")
+        if type(second) not in _PROGRAM_TYPES:
+            _refuse(Program, second, "the second part of ;")
+        _set(self, "first", first)
+        _set(self, "second", second)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class Choice(Program):
     """``a ++ b``."""
+    __slots__ = ("left", "right")
     left: Program
     right: Program
 
-    def __post_init__(self) -> None:
-        _check(Program, self.left, "the left branch of ++")
-        _check(Program, self.right, "the right branch of ++")
+    def __init__(self, left: Program, right: Program) -> None:
+        if type(left) not in _PROGRAM_TYPES:
+            _refuse(Program, left, "the left branch of ++")
+        if type(right) not in _PROGRAM_TYPES:
+            _refuse(Program, right, "the right branch of ++")
+        _set(self, "left", left)
+        _set(self, "right", right)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node(uncompared=("invariants",))
 class Loop(Program):
     """``{a}*``, optionally annotated ``@invariant(J1, ...)`` (a hint, not part of the meaning)."""
+    __slots__ = ("body", "invariants")
     body: Program
-    invariants: tuple[Formula, ...] = field(default=(), compare=False)
+    invariants: tuple[Formula, ...]
 
-    def __post_init__(self) -> None:
-        _check(Program, self.body, "the body of *")
-        object.__setattr__(self, "invariants", tuple(self.invariants))
-        for j in self.invariants:
-            _check(Formula, j, "a loop invariant")
+    def __init__(self, body: Program, invariants: tuple[Formula, ...] = ()) -> None:
+        if type(body) not in _PROGRAM_TYPES:
+            _refuse(Program, body, "the body of *")
+        invariants = tuple(invariants)
+        for j in invariants:
+            if type(j) not in _FORMULA_TYPES:
+                _refuse(Formula, j, "a loop invariant")
+        _set(self, "body", body)
+        _set(self, "invariants", invariants)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node(uncompared=("invariants",))
 class ODE(Program):
     """``{x1'=e1, ..., xn'=en & Q}`` in explicit form, optionally annotated with differential cuts.
 
     Invariants checked here: at least one equation, no variable twice, no primes on the
     right-hand sides or in the domain.
     """
+    __slots__ = ("equations", "domain", "invariants")
     equations: tuple[tuple[str, Term], ...]
-    domain: Formula = TRUE
-    invariants: tuple[Formula, ...] = field(default=(), compare=False)
+    domain: Formula
+    invariants: tuple[Formula, ...]
 
-    def __post_init__(self) -> None:
-        eqs = tuple((check_name(x), rhs) for x, rhs in self.equations)
+    def __init__(self, equations: tuple[tuple[str, Term], ...], domain: Formula = TRUE,
+                 invariants: tuple[Formula, ...] = ()) -> None:
+        eqs = tuple((check_name(x), rhs) for x, rhs in equations)
         if not eqs:
             raise SyntaxInvariantError("an ODE needs at least one equation")
         names = [x for x, _ in eqs]
@@ -487,14 +685,19 @@ class ODE(Program):
         if dups:
             raise SyntaxInvariantError(f"ODE variable(s) {', '.join(dups)} appear twice")
         for x, rhs in eqs:
-            _check(Term, rhs, f"the right side of {x}'")
+            if type(rhs) not in _TERM_TYPES:
+                _refuse(Term, rhs, f"the right side of {x}'")
             _no_differentials(rhs, f"the right side of {x}'")
-        _check(Formula, self.domain, "the evolution domain")
-        _no_differentials(self.domain, "the evolution domain")
-        object.__setattr__(self, "equations", eqs)
-        object.__setattr__(self, "invariants", tuple(self.invariants))
-        for c in self.invariants:
-            _check(Formula, c, "an ODE invariant")
+        if type(domain) not in _FORMULA_TYPES:
+            _refuse(Formula, domain, "the evolution domain")
+        _no_differentials(domain, "the evolution domain")
+        invariants = tuple(invariants)
+        for c in invariants:
+            if type(c) not in _FORMULA_TYPES:
+                _refuse(Formula, c, "an ODE invariant")
+        _set(self, "equations", eqs)
+        _set(self, "domain", domain)
+        _set(self, "invariants", invariants)
 
     @property
     def variables(self) -> tuple[str, ...]:
@@ -507,33 +710,31 @@ class ODE(Program):
         raise KeyError(name)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@_node
 class ProgramSymbol(Program):
     """A reference to a program defined in an archive's ``Definitions`` (``ctrl``).
 
     It has no meaning of its own: definitions are expanded before proving, and the static
     semantics refuses an unexpanded symbol.
     """
+    __slots__ = ("name",)
     name: str
 
-    def __post_init__(self) -> None:
-        check_name(self.name)
+    def __init__(self, name: str) -> None:
+        _set(self, "name", check_name(name))
+
+
+# The classes of this module, by category: a field is accepted if its value's exact type is
+# one of them (one set lookup), which refuses subclasses made elsewhere — they could redefine
+# equality — as the ``isinstance`` and module test did.
+_NODE_TYPES = frozenset(c for c in tuple(vars().values())
+                        if isinstance(c, type) and issubclass(c, Expr) and c.__module__ == __name__)
+_TERM_TYPES = frozenset(c for c in _NODE_TYPES if issubclass(c, Term))
+_FORMULA_TYPES = frozenset(c for c in _NODE_TYPES if issubclass(c, Formula))
+_PROGRAM_TYPES = frozenset(c for c in _NODE_TYPES if issubclass(c, Program))
 
 
 # ───────────────────────────── equality and hashing ─────────────────────────────
-
-_COMPARED: dict[type, tuple[str, ...]] = {}
-
-
-def _compared_fields(cls: type) -> tuple[str, ...]:
-    """The fields of a node class that take part in equality (annotations do not)."""
-    names = _COMPARED.get(cls)
-    if names is None:
-        import dataclasses
-        names = tuple(f.name for f in dataclasses.fields(cls) if f.compare)
-        _COMPARED[cls] = names
-    return names
-
 
 def _child_nodes(value, out: list) -> None:
     """Append the nodes inside a field value (a node, or tuples of nodes and names)."""
@@ -561,7 +762,7 @@ def _hash_node(root: Expr) -> int:
         if getattr(e, "_hash", None) is not None:
             stack.pop()
             continue
-        values = [getattr(e, f) for f in _compared_fields(type(e))]
+        values = [getattr(e, f) for f in type(e)._compared]
         kids: list = []
         for v in values:
             _child_nodes(v, kids)
@@ -570,7 +771,7 @@ def _hash_node(root: Expr) -> int:
             stack += pending
             continue
         stack.pop()
-        object.__setattr__(e, "_hash", hash((type(e).__name__, *map(_key, values))))
+        _set(e, "_hash", hash((type(e).__name__, *map(_key, values))))
     return root._hash
 
 
@@ -586,7 +787,7 @@ def _equal_nodes(a: Expr, b: Expr) -> bool:
         hx, hy = getattr(x, "_hash", None), getattr(y, "_hash", None)
         if hx is not None and hy is not None and hx != hy:   # a cheap inequality
             return False
-        for f in _compared_fields(type(x)):
+        for f in type(x)._compared:
             if not _push_pairs(getattr(x, f), getattr(y, f), stack):
                 return False
     return True
