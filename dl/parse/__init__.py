@@ -14,7 +14,19 @@ from dl.parse.archive import Archive, Definition, Definitions, Entry, TacticText
 from dl.parse.errors import DefinitionError, ParseError
 from dl.parse.parser import Scope, parse_formula, parse_program, parse_term
 from dl.parse.reader import parse_archive
-from dl.parse.writer import write_archive, write_entry
+
+# the writer is only for export and round trips: imported when first asked for (PEP 562)
+_LAZY = {"write_archive": "dl.parse.writer", "write_entry": "dl.parse.writer"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "parse_term", "parse_formula", "parse_program", "parse_archive",

@@ -20,8 +20,6 @@ entry; a broken SharedDefinitions block every entry depends on) is a file-level 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from dl.parse.archive import (
     ENTRY_KINDS, INTERPRETED, INTERPRETED_SPELLINGS, Archive, Definition, Definitions, Entry,
     TacticText,
@@ -45,40 +43,54 @@ _CLOSERS = {")": "(", "}": "{", "]": "["}
 _LIBRARY = ("kyx", "math")
 
 
-@dataclass
+# The reader's working records are plain slotted classes, not dataclasses: generating a
+# dataclass's methods costs about a millisecond per class at import, on every ``dl`` start,
+# and nothing compares, prints or copies these.
+
 class _RawDef:
-    kind: str
-    name: str
-    params: tuple[str, ...]
-    tok: Token
-    rule: str | None = None          # 'term' | 'formula' | 'hp_body' for a body, else None
-    span: tuple[int, int] = (0, 0)   # offsets where the body starts and where it must end
+    __slots__ = ("kind", "name", "params", "tok", "rule", "span")
+
+    def __init__(self, kind: str, name: str, params: tuple[str, ...], tok: Token,
+                 rule: str | None = None, span: tuple[int, int] = (0, 0)) -> None:
+        self.kind = kind
+        self.name = name
+        self.params = params
+        self.tok = tok
+        self.rule = rule        # 'term' | 'formula' | 'hp_body' for a body, else None
+        self.span = span        # offsets where the body starts and where it must end
 
 
-@dataclass
 class _Header:
     """A definition as the expression parser needs to see it before bodies are read."""
-    kind: str
-    name: str
-    params: tuple[str, ...]
-    body: object
+    __slots__ = ("kind", "name", "params", "body")
+
+    def __init__(self, kind: str, name: str, params: tuple[str, ...], body: object) -> None:
+        self.kind = kind
+        self.name = name
+        self.params = params
+        self.body = body
 
 
-@dataclass
 class _RawEntry:
-    kind: str
-    name: str
-    tok: Token
-    index: int
-    meta: list = field(default_factory=list)
-    defs: list = field(default_factory=list)
-    variables: list = field(default_factory=list)     # (name, token)
-    declares_variables: bool = False
-    problem: tuple[int, int, Token] | None = None
-    tactics: list = field(default_factory=list)
-    errors: list = field(default_factory=list)        # ParseErrors found in pass 1 that do
-    # not move a boundary (an unsupported definition, a bad import): reported in pass 2
-    error: ParseError | None = None                  # the structure itself could not be read
+    __slots__ = ("kind", "name", "tok", "index", "meta", "defs", "variables",
+                 "declares_variables", "problem", "tactics", "errors", "error")
+
+    def __init__(self, kind: str, name: str, tok: Token, index: int, *, defs: list | None = None,
+                 error: ParseError | None = None) -> None:
+        self.kind = kind
+        self.name = name
+        self.tok = tok
+        self.index = index
+        self.meta: list = []
+        self.defs: list = [] if defs is None else defs
+        self.variables: list = []                       # (name, token)
+        self.declares_variables = False
+        self.problem: tuple[int, int, Token] | None = None
+        self.tactics: list = []
+        # ParseErrors found in pass 1 that do not move a boundary (an unsupported
+        # definition, a bad import): reported in pass 2
+        self.errors: list = []
+        self.error = error                  # the structure itself could not be read
 
 
 class _Reader:
