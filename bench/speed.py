@@ -155,12 +155,27 @@ End.
 
 
 def fig_startup() -> None:
+    """``dl --help`` and ``dl verify`` of a trivial file against ``import z3`` (child CPU, best
+    of 5).  Where the environment sets ``PYTHONDONTWRITEBYTECODE`` (this machine's does, and
+    the worktrees have no ``__pycache__``), every start compiles all of ``dl`` from source
+    while z3 comes precompiled from pip; the figure is then also given with bytecode caches
+    (the variable unset for the child, after one run that writes them), as an installed
+    ``dl`` runs."""
+    bare = _wall([PY, "-c", "pass"])
     base = _wall([PY, "-c", "import z3"])
     helpt = _wall([PY, str(ROOT / "cli.py"), "--help"])
     with tempfile.TemporaryDirectory() as tmp:
         f = Path(tmp) / "trivial.kyx"
         f.write_text(TRIVIAL)
-        verify = _wall([PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", str(f)])
+        cmd = [PY, str(ROOT / "cli.py"), "verify", "-q", "--no-cache", str(f)]
+        compiled = os.environ.get("PYTHONDONTWRITEBYTECODE") and \
+            not (ROOT / "dl" / "__pycache__").is_dir()
+        verify = _wall(cmd)
+        cached = None
+        if compiled:
+            env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+            _child_cpu(cmd, env=env)                     # writes the __pycache__ folders
+            cached = (_wall([PY, "-c", "import z3"], env=env), _wall(cmd, env=env))
         probe = ("import sys, cli\n"
                  "sys.argv = ['dl', 'verify', '-q', '--no-cache', sys.argv[1]]\n"
                  "try:\n    cli.main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
@@ -168,8 +183,14 @@ def fig_startup() -> None:
         out = subprocess.run([PY, "-c", probe, str(f)], capture_output=True, text=True,
                              cwd=ROOT).stdout
     sympy = "imports sympy" if "SYMPY" in out.replace("NOSYMPY", "") else "no sympy"
-    print(f"startup: import z3 {base:5.2f} s; dl --help {helpt:5.2f} s ({helpt / base:4.2f}x); "
-          f"dl verify trivial {verify:5.2f} s ({verify / base:4.2f}x), {sympy}  (goal <= 1.3x; {load()})")
+    print(f"startup: python alone {bare:5.2f} s; import z3 {base:5.2f} s; dl --help {helpt:5.2f} s "
+          f"({helpt / base:4.2f}x); dl verify trivial {verify:5.2f} s ({verify / base:4.2f}x), "
+          f"{sympy}{', dl compiled from source (no __pycache__)' if compiled else ''}  "
+          f"(goal <= 1.3x; {load()})")
+    if cached:
+        print(f"startup with bytecode caches (written once, as an installed dl has): import z3 "
+              f"{cached[0]:5.2f} s; dl verify trivial {cached[1]:5.2f} s "
+              f"({cached[1] / cached[0]:4.2f}x)  ({load()})")
 
 
 def _run_rss(cmd: list[str], **kw) -> tuple[float, float]:
