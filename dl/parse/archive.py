@@ -252,14 +252,16 @@ class _Binder:
         self.names = names
 
 
-@dataclass(frozen=True)
 class _Use:
     """A use of a definition: its expanded body, the binders around the use (innermost
-    last), and where it is."""
-    d: Definition
-    body: Expr
-    binders: tuple[_Binder, ...]
-    site: str
+    last), and where it is.  (A plain record: a dataclass costs ~1 ms at every start.)"""
+    __slots__ = ("d", "body", "binders", "site")
+
+    def __init__(self, d: Definition, body: Expr, binders: tuple[_Binder, ...], site: str):
+        self.d = d
+        self.body = body
+        self.binders = binders
+        self.site = site
 
     def captured_by(self, b: _Binder) -> list[str]:
         """The variables of the body (parameters excepted) that binder ``b`` captures."""
