@@ -187,10 +187,8 @@ class Expr:
             _set(self, n, v)
 
     def __hash__(self) -> int:
-        try:
-            return self._hash
-        except AttributeError:
-            return _hash_node(self)
+        h = getattr(self, "_hash", None)    # (a try/except would make the first hash dearer)
+        return h if h is not None else _hash_node(self)
 
     def __eq__(self, other) -> bool:
         if self is other:
