@@ -25,7 +25,7 @@ from dl.syntax import (
     Times, TrueF, Var, memoised,
 )
 
-Test = syntax.Test      # bound here, not imported by name: pytest would collect a class named Test
+QuestionTest = syntax.Test    # ?P; a module-level name Test* would be collected by pytest
 
 TT = [("left", "Term"), ("right", "Term")]
 FF = [("left", "Formula"), ("right", "Formula")]
@@ -46,7 +46,7 @@ SPEC: dict[type, list[tuple[str, str]]] = {
     Exists: [("names", "tuple[str, ...]"), ("body", "Formula")],
     Box: [("program", "Program"), ("body", "Formula")],
     Diamond: [("program", "Program"), ("body", "Formula")],
-    Assign: [("name", "str"), ("term", "Term")], AssignAny: NAME, Test: [("cond", "Formula")],
+    Assign: [("name", "str"), ("term", "Term")], AssignAny: NAME, QuestionTest: [("cond", "Formula")],
     Compose: [("first", "Program"), ("second", "Program")], Choice: PP,
     Loop: [("body", "Program"), ("invariants", "tuple[Formula, ...]")],
     ODE: [("equations", "tuple[tuple[str, Term], ...]"), ("domain", "Formula"),
@@ -267,7 +267,7 @@ def test_constructors_check_their_invariants():
     for bad in bad_children:
         for build in (lambda: Plus(bad, x), lambda: Neg(bad), lambda: Apply("f", (x, bad)),
                       lambda: Cmp("<", x, bad), lambda: Not(bad), lambda: And(F1, bad),
-                      lambda: Forall("x", bad), lambda: Box(bad, F1), lambda: Test(bad),
+                      lambda: Forall("x", bad), lambda: Box(bad, F1), lambda: QuestionTest(bad),
                       lambda: Compose(P1, bad), lambda: Loop(P1, (bad,)),
                       lambda: ODE((("x", bad),)), lambda: ODE((("x", y),), bad)):
             with pytest.raises(SyntaxInvariantError):
