@@ -1,3 +1,4 @@
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -92,3 +93,53 @@ def shares_proof(path) -> pytest.MarkDecorator:
     except ValueError:
         name = str(path)
     return pytest.mark.xdist_group("proof:" + name)
+
+
+# ── one z3 answer per question per test process, for the proof campaigns ──
+#
+# A mutant differs from its model in one place, so most of its arithmetic obligations are the
+# model's own, word for word; the model itself is proved again by several files (its pinned
+# status, its own tests, the reports that show it).  z3 with a fresh solver and a resource limit
+# (z3bridge.budget) answers the same question the same way, so asking it again only costs time.
+# ``shared_answers`` remembers, for the rest of the test process, every *valid* or *invalid*
+# answer (with its exactly checked counterexample), keyed by the formula itself and its budget —
+# never an ``unknown``, which a wall-clock cap may have caused (the proof cache's rule too).  The
+# kernel still runs every rule, builds every obligation and closes a goal only on ``valid``; only
+# the repeated z3 call is saved.  It stands aside while a proof cache or an SMT dump is
+# configured (those tests watch z3 being asked), and files that count questions
+# (``z3bridge.settings.asked``) or time the oracle do not use it.  Opt in per module:
+#     pytestmark = pytest.mark.usefixtures("shared_answers")
+
+_ANSWERS: dict = {}
+
+
+@contextlib.contextmanager
+def sharing_answers():
+    """While inside: z3's valid and invalid answers are remembered and given again (see above)."""
+    import dataclasses
+    from dl.arith import z3bridge
+    ask = z3bridge.decide
+
+    def decide(formula, timeout=z3bridge.DEFAULT_TIMEOUT, rlimit=None):
+        if z3bridge.settings.cache is not None or z3bridge.settings.dump_dir is not None:
+            return ask(formula, timeout, rlimit)
+        # the resource limit decides the answer; the timeout only sets a wall-clock cap, which
+        # can only turn an answer into "unknown" (never kept)
+        key = (formula, z3bridge.budget(timeout)[0] if rlimit is None else rlimit)
+        answer = _ANSWERS.get(key)
+        if answer is None:
+            answer = ask(formula, timeout, rlimit)
+            if answer.status not in ("valid", "invalid"):
+                return answer
+            _ANSWERS[key] = answer
+        return dataclasses.replace(answer, counterexample=dict(answer.counterexample))
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(z3bridge, "decide", decide)
+        yield
+
+
+@pytest.fixture(scope="module")
+def shared_answers():
+    with sharing_answers():
+        yield

@@ -16,6 +16,7 @@ from fractions import Fraction
 
 import pytest
 
+from conftest import sharing_answers
 from dl.arith.exact import eval_formula
 from dl.kernel import RULES, ArithmeticNotProved, Provable, RuleError, Sequent, replay
 from dl.parse import parse_formula, parse_term
@@ -791,15 +792,29 @@ _KNOWN_ARGS = {"close", "cut", "ghost", "allL", "existsR", "existsR_assign", "db
                "loop", "dC", "dG", "qe"}
 
 
-def _min_steps(seq: Sequent, budget: int, memo: dict) -> int | None:
-    """The fewest rule applications (at most ``budget``) that close ``seq``; None if none."""
-    key = (seq, budget)
-    if key in memo:
-        return memo[key]
-    memo[key] = None
-    best = None
-    if budget > 0:
+# The search below is exhaustive: every rule of RULES with every candidate argument, on every
+# subgoal, up to the depth bound.  Two caches make it cheap without making it smaller, and both
+# are shared by all the searches of this file (they hold facts about the kernel, which is
+# deterministic: the same sequent, rule and arguments give the same premises):
+#   _EXPANSIONS  the premises of every rule application that the kernel accepts on a sequent,
+#                computed once per sequent (the old search re-ran every rule, z3 included, for
+#                every remaining budget at which it met the sequent again);
+#   _MIN         per sequent, what is known of the true minimum number of steps: ("exactly", n)
+#                or ("more than", b).  The minimum found within a budget is exact (subgoals are
+#                independent, so the least total is the sum of their least counts), so one search
+#                answers every other budget: n <= budget gives n, and "more than b" answers every
+#                budget <= b with None.
+# and the searches ask z3 each distinct question once (conftest.sharing_answers).  They share
+# these caches best on one xdist worker: their tests are one xdist group.
+_EXPANSIONS: dict = {}
+_MIN: dict = {}
+
+
+def _expansions(seq: Sequent) -> list[tuple[Sequent, ...]]:
+    """The premises of every rule application on ``seq`` that the kernel accepts."""
+    if seq not in _EXPANSIONS:
         start = Provable.start(seq)
+        out = []
         for rule in RULES:
             for args in _candidate_args(rule, seq):
                 try:
@@ -809,21 +824,39 @@ def _min_steps(seq: Sequent, budget: int, memo: dict) -> int | None:
                 except Exception as exc:  # other exceptions are refusals too, but note them
                     assert type(exc).__name__ == "SyntaxInvariantError", exc
                     continue
-                remaining, used = budget - 1, 1
-                for sub in p.subgoals:
-                    n = _min_steps(sub, remaining, memo)
-                    if n is None:
-                        break
-                    remaining -= n
-                    used += n
-                else:
-                    if best is None or used < best:
-                        best = used
-                if best == 1:
+                out.append(p.subgoals)
+        # a closing step first: it ends the search of this sequent at once
+        out.sort(key=len)
+        _EXPANSIONS[seq] = out
+    return _EXPANSIONS[seq]
+
+
+def _min_steps(seq: Sequent, budget: int) -> int | None:
+    """The fewest rule applications (at most ``budget``) that close ``seq``; None if none."""
+    known = _MIN.get(seq)
+    if known is not None:
+        kind, n = known
+        if kind == "exactly":
+            return n if n <= budget else None
+        if budget <= n:
+            return None
+    best = None
+    if budget > 0:
+        for subgoals in _expansions(seq):
+            remaining, used = budget - 1, 1
+            for sub in subgoals:
+                n = _min_steps(sub, remaining)
+                if n is None:
                     break
-            if best == 1:
-                break
-    memo[key] = best
+                remaining -= n
+                used += n
+            else:
+                if best is None or used < best:
+                    best = used
+                    if best == 1:
+                        break
+                    budget = best - 1         # only a shorter proof can still improve on it
+    _MIN[seq] = ("exactly", best) if best is not None else ("more than", budget)
     return best
 
 
@@ -834,11 +867,15 @@ def test_search_covers_every_rule():
         assert _candidate_args(rule, seq), rule
 
 
+_SEARCH = pytest.mark.xdist_group("kernel-rule-search")
+
+
+@_SEARCH
 def test_search_finds_real_proofs():
     # sanity: the search is strong enough to prove the true sibling statements
-    memo: dict = {}
-    assert _min_steps(S([], ["x>=0 -> [{x'=1}]x>=0"]), 4, memo) is not None
-    assert _min_steps(S([], ["x=0 -> [x:=x+1;]x=1"]), 3, memo) is not None
+    with sharing_answers():
+        assert _min_steps(S([], ["x>=0 -> [{x'=1}]x>=0"]), 4) is not None
+        assert _min_steps(S([], ["x=0 -> [x:=x+1;]x=1"]), 3) is not None
 
 
 @pytest.mark.parametrize("claim,depth", [
@@ -849,10 +886,11 @@ def test_search_finds_real_proofs():
     ("[x:=*]x>0", 3),
     ("\\exists x \\forall y y<x", 3),
 ])
+@_SEARCH
 def test_false_statement_not_provable_by_short_rule_sequences(claim, depth):
     # (how long the search takes is a benchmark's business, not this verdict's)
-    memo: dict = {}
-    assert _min_steps(S([], [claim]), depth, memo) is None
+    with sharing_answers():
+        assert _min_steps(S([], [claim]), depth) is None
 
 
 def test_irrational_models_are_shown_only_at_an_exactly_checked_rational_point():
