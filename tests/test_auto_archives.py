@@ -12,6 +12,9 @@ from dl.tactics.auto import auto, loop_candidates
 from dl.tactics.core import ProofSession
 from dl.verify import verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ARCHIVES = Path(__file__).resolve().parent / "corpus" / "auto_archives"
 TRUE_FILES = ["bouncing_balls.kyx", "pingpong.kyx", "cars.kyx"]
 

@@ -12,6 +12,9 @@ from dl.tactics.bellerophon import (
 from dl.tactics.core import ProofSession, TacticFailed
 from dl.verify import verify_entry_with_tactic
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

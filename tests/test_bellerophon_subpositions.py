@@ -13,6 +13,9 @@ from dl.tactics.bellerophon.subpositions import our_path
 from dl.tactics.core import ProofSession, TacticFailed
 from dl.verify import verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ARCHIVE = Path(__file__).resolve().parent / "corpus" / "auto_archives" / "subpositions.kyx"
 
 

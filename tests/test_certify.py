@@ -25,6 +25,9 @@ from dl.sim.ode_enclosure import integrate
 from dl.sim.simulate import Trace, split_problem
 from dl.verify import verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 
 def entry(problem: str, variables: str = "x, y, t, v"):
     text = f'ArchiveEntry "e" ProgramVariables Real {variables}; End.\n' \

@@ -14,6 +14,9 @@ from dl.chain.proof import obligation_robots, prove, robots
 from dl.parse import parse_archive, parse_formula
 from dl.verify import MODELS_DIR, PROOFS_DIR, load_proof_module, verify_entry, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

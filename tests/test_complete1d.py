@@ -47,6 +47,9 @@ from dl.parse import parse_archive
 from dl.syntax import Imply
 from dl.verify import load_proof_module, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "complete1d.kyx"
 NECESSARY = ROOT / "models" / "complete1d_necessary.kyx"

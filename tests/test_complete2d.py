@@ -30,6 +30,9 @@ from dl.sim.certify import certify_trace
 from dl.sim.simulate import falsify, replay_trace, simulate
 from dl.verify import verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 UNCAPPED = ROOT / "models" / "open" / "complete1d_uncapped.kyx"
 MODEL = ROOT / "models" / "open" / "complete2d.kyx"

@@ -44,6 +44,9 @@ from dl.sim.simulate import simulate
 from dl.syntax import Imply
 from dl.verify import load_proof_module, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "complete2d_accel.kyx"
 PROOF = ROOT / "proofs" / "complete2d_accel.py"

@@ -13,6 +13,9 @@ import pytest
 
 from conftest import shares_proof, verified
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 CORPUS = Path(__file__).resolve().parent / "corpus"
 VALID = sorted((CORPUS / "valid").glob("*.kyx"))
 FALSE = sorted((CORPUS / "false").glob("*.kyx"))

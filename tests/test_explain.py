@@ -16,6 +16,9 @@ from dl.report.explain import FORMATS, explain, result_html
 from dl.report.latex import latex, mathml, sequent_latex, unicode
 from dl.verify import load_proof_module, resolve_target, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 KEY_LABELS = ("cut 3", "triangle inequality", "Lie derivative")
 
 FALLING = """ArchiveEntry "falls"

@@ -23,6 +23,9 @@ from dl.parse import parse_archive
 from dl.sim.simulate import Trace, replay_trace, simulate
 from dl.verify import load_proof_module, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 TWO = ROOT / "models" / "intermediate_two_triggers.kyx"
 TWO_PROOF = ROOT / "proofs" / "intermediate_two_triggers.py"

@@ -42,6 +42,9 @@ import pytest
 from conftest import shares_proof, verified
 from dl.verify import load_proof_module, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "intermediate.kyx"
 PROOF = ROOT / "proofs" / "intermediate.py"

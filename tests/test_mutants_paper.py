@@ -7,6 +7,9 @@ import pytest
 
 from dl.verify import load_proof_module, verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 
 # (model, id, old text, new text, expected substring of the first failing label/message)

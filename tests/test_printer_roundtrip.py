@@ -84,10 +84,15 @@ def _formulas(old: bool) -> st.SearchStrategy:
     return st.recursive(base, extend, max_leaves=5)
 
 
+# built once: a strategy made inside a draw is validated again at every draw (most of this
+# file's time went there), and drawing from one made once gives the same examples
+_ode_rhs = terms(primes=False)
+
+
 @st.composite
 def odes(draw):
     xs = draw(st.lists(names, min_size=1, max_size=3, unique=True))
-    rhs = [draw(terms(primes=False)) for _ in xs]
+    rhs = [draw(_ode_rhs) for _ in xs]
     return ODE(tuple(zip(xs, rhs)), draw(domains), draw(invariant_lists))
 
 

@@ -15,6 +15,9 @@ from dl.sim.command import build_parser, run
 from dl.sim.interval import holds
 from dl.sim.simulate import Trace, falsify, replay_trace, simulate, split_problem
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "intermediate.kyx"
 FALSE = ROOT / "tests" / "corpus" / "false"
