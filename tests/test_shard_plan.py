@@ -11,6 +11,9 @@ import cli
 from dl import gate
 from tests.conftest import validate_report
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 TARGETS = ["simple1", "simple2", "bounding_circles"]      # small models: 3+ entries
 
 
