@@ -7,6 +7,7 @@ Run it (it runs pytest itself, with the arguments you give, default ``-q -n 2``)
     .venv/bin/python bench/suite_times.py tests/test_cli.py   # one file
     DL_SUITE_TIMES_JSON=t.json .venv/bin/python bench/suite_times.py   # also keep every figure
     .venv/bin/python bench/suite_times.py --show t.json          # print a kept run again
+    .venv/bin/python bench/suite_times.py --compare before.json after.json   # per file, CPU
 
 It is also the pytest plugin that measures (``-p bench.suite_times``): around every phase of
 every test (setup, call, teardown) it reads the worker's CPU time (``time.process_time``) and
@@ -124,9 +125,38 @@ def summarise(doc: dict, top: int = 25) -> str:
     return "\n".join(lines)
 
 
+def _per_file(doc: dict) -> dict[str, tuple[int, float]]:
+    files: dict[str, list] = defaultdict(lambda: [0, 0.0])
+    for nodeid, rec in doc["tests"].items():
+        f = files[nodeid.split("::")[0]]
+        f[0] += 1
+        f[1] += rec["cpu"] + rec["cpu_children"]
+    return {k: (n, cpu) for k, (n, cpu) in files.items()}
+
+
+def compare(before: dict, after: dict) -> str:
+    """Per file: tests and CPU seconds (own + subprocesses) in two kept runs, biggest change
+    first; then the totals and each run's load average, without which the figures mean little."""
+    b, a = _per_file(before), _per_file(after)
+    lines = [f"before: {len(before['tests'])} tests, load {tuple(round(x, 2) for x in before['load'])}",
+             f"after:  {len(after['tests'])} tests, load {tuple(round(x, 2) for x in after['load'])}",
+             "", f"{'file':48} {'tests':>11} {'cpu s before':>12} {'after':>8} {'change':>8}"]
+    names = sorted(set(b) | set(a), key=lambda k: a.get(k, (0, 0.0))[1] - b.get(k, (0, 0.0))[1])
+    for k in names:
+        (nb, cb), (na, ca) = b.get(k, (0, 0.0)), a.get(k, (0, 0.0))
+        lines.append(f"{k:48} {nb:5d}>{na:<5d} {cb:12.1f} {ca:8.1f} {ca - cb:+8.1f}")
+    tb, ta = sum(c for _, c in b.values()), sum(c for _, c in a.values())
+    lines.append(f"{'total':48} {len(before['tests']):5d}>{len(after['tests']):<5d} "
+                 f"{tb:12.1f} {ta:8.1f} {ta - tb:+8.1f}")
+    return "\n".join(lines)
+
+
 def main(argv: list[str]) -> int:
     import shutil
     import tempfile
+    if argv[:1] == ["--compare"]:
+        print(compare(*(json.loads(Path(p).read_text()) for p in argv[1:3])))
+        return 0
     if argv[:1] == ["--show"]:
         print(summarise(json.loads(Path(argv[1]).read_text()), top=int(os.environ.get(
             "DL_SUITE_TIMES_TOP", "25"))))
