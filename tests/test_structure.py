@@ -1,6 +1,7 @@
 """One pipeline, one direction: no module imports one above it (every import counts, also
 those inside functions — the old circle bellerophon -> dl.verify -> bellerophon was one)."""
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -36,7 +37,13 @@ def _imports(path: Path) -> set[str]:
 
 
 MODULES = _modules()
-GRAPH = {name: _imports(path) for name, path in MODULES.items()}
+
+
+@functools.cache
+def _graph() -> dict[str, set[str]]:
+    """Every module's imports: read when a test first asks (parsing every module costs seconds,
+    which each xdist worker would otherwise pay at collection)."""
+    return {name: _imports(path) for name, path in MODULES.items()}
 
 BELOW_THE_PIPELINE = ("dl.syntax", "dl.semantics", "dl.printer", "dl.kernel", "dl.parse",
                       "dl.arith", "dl.tactics")
@@ -49,14 +56,14 @@ def _under(name: str, prefixes) -> bool:
 
 
 def _violations(importers, forbidden):
-    return sorted((a, b) for a, deps in GRAPH.items() if _under(a, importers)
+    return sorted((a, b) for a, deps in _graph().items() if _under(a, importers)
                   for b in deps if _under(b, forbidden)
                   and not any(a == x and _under(b, (y,)) for x, y in ALLOWED))
 
 
 def test_the_graph_is_read():
-    assert "dl.verify" in GRAPH["dl.gate"]
-    assert "dl.pipeline.verdict" in GRAPH["dl.verify"]
+    assert "dl.verify" in _graph()["dl.gate"]
+    assert "dl.pipeline.verdict" in _graph()["dl.verify"]
 
 
 def test_kernel_parser_oracle_and_tactics_never_import_the_pipeline():
@@ -78,7 +85,7 @@ def test_each_pipeline_step_imports_only_steps_before_it(layer, above):
 
 
 def test_only_the_entry_point_imports_the_cli():
-    assert sorted(a for a, deps in GRAPH.items() if "cli" in deps) == ["dl.__main__"]
+    assert sorted(a for a, deps in _graph().items() if "cli" in deps) == ["dl.__main__"]
 
 
 def test_only_the_verdict_step_says_proved():
