@@ -99,10 +99,18 @@ def test_shards_partition_the_plan():
         gate.shard(items, "x")
 
 
-def test_jobs_2_gives_the_same_results_as_jobs_1():
-    one = _run(["simple1", "simple2", "bounding_circles"], jobs=1)
-    two = _run(["simple1", "simple2", "bounding_circles"], jobs=2)
-    assert _statuses(one) == _statuses(two)
+THREE = ["simple1", "simple2", "bounding_circles"]
+
+
+@pytest.fixture(scope="module")
+def three_in_one_process():
+    """One run of THREE with jobs=1 (no cache), read by the tests below (they only read it)."""
+    return _run(THREE, jobs=1)
+
+
+def test_jobs_2_gives_the_same_results_as_jobs_1(three_in_one_process):
+    two = _run(THREE, jobs=2)
+    assert _statuses(three_in_one_process) == _statuses(two)
 
 
 def test_junit_is_well_formed_and_counts_failures(tmp_path):
@@ -118,7 +126,7 @@ def test_junit_is_well_formed_and_counts_failures(tmp_path):
     assert failure is not None and "dI step" in failure.text
 
 
-def test_shard_reports_merge_into_the_full_report(tmp_path):
+def test_shard_reports_merge_into_the_full_report(tmp_path, three_in_one_process):
     outs = []
     for k in (1, 2):
         out = tmp_path / f"s{k}.json"
@@ -131,8 +139,7 @@ def test_shard_reports_merge_into_the_full_report(tmp_path):
     assert cli.main(["report", "merge", *outs, "-o", str(merged), "--junit", str(junit)]) == 0
     doc = json.loads(merged.read_text())
     names = sorted(e["name"] for f in doc["files"] for e in f["entries"])
-    full = _run(["simple1", "simple2", "bounding_circles"])
-    assert names == sorted(e.name for r in full for e in r.entries)
+    assert names == sorted(e.name for r in three_in_one_process for e in r.entries)
     ET.parse(junit)
 
 
