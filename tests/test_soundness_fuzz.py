@@ -77,12 +77,42 @@ def test_proved_first_order_formulas_hold_everywhere_we_look(f):
             pass
 
 
+def _float_fn(t):
+    """``t`` (a polynomial of ``polys``) as a float function of (x, y).  The integrator works in
+    floats anyway; evaluating its right-hand side in exact rationals of float inputs (as before)
+    took most of this file's time for the same trajectory up to rounding."""
+    match t:
+        case Var(name="x"):
+            return lambda x, y: x
+        case Var(name="y"):
+            return lambda x, y: y
+        case Number(value=v):
+            c = float(v)
+            return lambda x, y: c
+        case Plus(left=a, right=b):
+            fa, fb = _float_fn(a), _float_fn(b)
+            return lambda x, y: fa(x, y) + fb(x, y)
+        case Minus(left=a, right=b):
+            fa, fb = _float_fn(a), _float_fn(b)
+            return lambda x, y: fa(x, y) - fb(x, y)
+        case Times(left=a, right=b):
+            fa, fb = _float_fn(a), _float_fn(b)
+            return lambda x, y: fa(x, y) * fb(x, y)
+        case Neg(arg=a):
+            fa = _float_fn(a)
+            return lambda x, y: -fa(x, y)
+        case Power(left=a, right=Number(value=2)):
+            fa = _float_fn(a)
+            return lambda x, y: (lambda v: v * v)(fa(x, y))
+    raise TypeError(f"not a polynomial of this file's shape: {t!r}")
+
+
 def _rk4(f, g, x, y, h, n):
     out = []
+    ff, fg = _float_fn(f), _float_fn(g)
     for _ in range(n):
         def d(xx, yy):
-            env = {"x": Fraction(xx), "y": Fraction(yy)}
-            return float(eval_term(f, env)), float(eval_term(g, env))
+            return ff(xx, yy), fg(xx, yy)
         k1 = d(x, y)
         k2 = d(x + h / 2 * k1[0], y + h / 2 * k1[1])
         k3 = d(x + h / 2 * k2[0], y + h / 2 * k2[1])
@@ -116,3 +146,13 @@ def test_proved_ode_invariants_hold_along_simulated_trajectories(f, g, op, p):
             scale = 1 + abs(x) + abs(y)
             assert _margin(inv, x, y) >= -1e-6 * scale ** 4, \
                 f"proved {statement} but {inv} fails at ({x}, {y}) from ({x0}, {y0})"
+
+
+@settings(max_examples=100, deadline=None, derandomize=True)
+@given(polys(2))
+def test_the_float_right_hand_side_agrees_with_exact_evaluation(p):
+    # the integrator's float functions are the polynomials themselves, up to rounding
+    f = _float_fn(p)
+    for x, y in [(0.5, -1.25), (3.0, 2.0), (-0.1, 0.7)]:
+        exact = float(eval_term(p, {"x": Fraction(x), "y": Fraction(y)}))
+        assert abs(f(x, y) - exact) <= 1e-9 * (1 + abs(exact)), (p, x, y)
