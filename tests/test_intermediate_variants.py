@@ -207,10 +207,13 @@ def test_turn_bound_counterexample_replays_in_the_simulator():
     assert (end["lx"] - end["fx"]) ** 2 + (end["ly"] - end["fy"]) ** 2 < 100
 
 
-def test_turn_bound_maximum_distance_survives_the_adversary():
+# about 2 CPU-seconds a run: the default run keeps 3 adversarial runs, -m slow the campaign of 6
+@pytest.mark.parametrize("runs", [pytest.param(3, id="3-runs"),
+                                  pytest.param(6, id="6-runs", marks=SLOW)])
+def test_turn_bound_maximum_distance_survives_the_adversary(runs):
     entry = next(e for e in parse_archive(TURN.read_text(encoding="utf-8")).entries
                  if e.name == MAXONLY)
-    res = simulate(entry, runs=6, steps=4, seed=1, strategy="adversarial")
+    res = simulate(entry, runs=runs, steps=4, seed=1, strategy="adversarial")
     assert res.runs > 0 and not res.violation
 
 
