@@ -10,6 +10,24 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    """Compile the toolkit's sources to bytecode once, before any worker starts.
+
+    Where ``PYTHONDONTWRITEBYTECODE`` is set (this CI machine sets it) and a fresh clone has
+    no ``__pycache__``, every xdist worker and every ``dl`` subprocess a test runs would
+    compile all of ``dl`` from source again: about 0.12 s of CPU each (measured on the trivial
+    ``dl verify``).  The variable only stops Python from *writing* bytecode; it still reads
+    it.  Nothing is compiled differently: these are the same files, and a stale ``.pyc`` is
+    never used (Python checks each against its source's time stamp and size)."""
+    if hasattr(session.config, "workerinput"):
+        return                                   # the controller compiled them already
+    import compileall
+    for folder in ("dl", "proofs"):
+        compileall.compile_dir(str(ROOT / folder), quiet=2)
+    compileall.compile_file(str(ROOT / "cli.py"), quiet=2)
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _private_user_cache(tmp_path_factory):
     """The proof cache's key and answers live in the user's cache folder: give the test run a
