@@ -18,6 +18,9 @@ machine, the ratios are what counts, and the load average is printed with each):
   ode           an ODE with k variables (a chain x1'=1, x2'=x1, ...) and a chain of k
                 differential cuts, k = 20 and 40: the same goals
   memory        peak resident memory of ``dl verify --all`` and of the largest archive
+  phases        where the oracle's time goes, per phase of a question (CPU of the thread that
+                runs it), for ``intermediate`` with its script and for ``auto`` on it: what
+                is not z3's ``check`` is ours (or z3's set-up around it)
 
 The numbers before and after the oracle work are in ``bench/speed.md``.
 """
@@ -275,8 +278,93 @@ def fig_memory() -> None:
           f"{rss:6.1f} MB for the largest archive {big.relative_to(ROOT)} ({secs:5.1f} s)  ({load()})")
 
 
+#: the phases of a question: (label, object path in the bridge, which thread runs it).  A
+#: name the bridge does not have is skipped, so the figure also runs on older bridges.
+PHASES = [
+    ("decide, all of it", "decide", "main"),
+    ("SMT-LIB printing (_Query)", "_Query", "main"),
+    ("waiting for the helper (take)", "_solvers.take", "main"),
+    ("z3 parse (parse_smt2_string)", "z3.parse_smt2_string", "main"),
+    ("z3 parse (parser context)", "_parse", "main"),
+    ("solver parameters (Solver.set)", "z3.Solver.set", "either"),
+    ("assert (Solver.add)", "z3.Solver.add", "main"),
+    ("z3 check", "z3.Solver.check", "main"),
+    ("resource count (_resources)", "_resources", "main"),
+    ("model reading + exact re-check", "_checked_counterexample", "main"),
+    ("  of which exact evaluation", "eval_formula", "main"),
+    ("fresh context + solver (helper)", "_fresh_solver", "helper"),
+    ("deleting used contexts", "_discard", "either"),
+]
+
+
+def _resolve(path: str):
+    import z3
+    from dl.arith import z3bridge
+    parts = path.split(".")
+    obj = z3 if parts[0] == "z3" else z3bridge
+    for name in parts[1:-1] if parts[0] == "z3" else parts[:-1]:
+        obj = getattr(obj, name)
+    return (obj, parts[-1]) if hasattr(obj, parts[-1]) else None
+
+
+def _profile_phases(with_script: bool) -> None:
+    import collections
+    import threading
+    acc: dict = collections.defaultdict(float)
+    calls: collections.Counter = collections.Counter()
+    undo = []
+    for label, path, _ in PHASES:
+        where = _resolve(path)
+        if where is None:
+            continue
+        obj, name = where
+        original = getattr(obj, name)
+
+        def timed(*a, _f=original, _label=label, **k):
+            start = time.thread_time()
+            try:
+                return _f(*a, **k)
+            finally:
+                key = (_label, threading.current_thread() is threading.main_thread())
+                acc[key] += time.thread_time() - start
+                calls[key] += 1
+        setattr(obj, name, timed)
+        undo.append((obj, name, original))
+    try:
+        for _ in range(2):          # the second run: imports and first-use costs paid
+            acc.clear()
+            calls.clear()
+            total, _, n, st = timed_verify(ROOT / "models" / "intermediate.kyx", with_script)
+    finally:
+        for obj, name, original in reversed(undo):
+            setattr(obj, name, original)
+    main = LAST_MAIN_THREAD[0]
+    what = "intermediate (script)" if with_script else "intermediate (auto)"
+    print(f"phases of {what}: {total:6.3f} s CPU in all, main thread {main:6.3f} s, "
+          f"{n} questions [{', '.join(st)}]  ({load()})")
+    inside = acc.get(("decide, all of it", True), 0.0)
+    for label, _, _ in PHASES:
+        for on_main in (True, False):
+            if (label, on_main) in acc:
+                s = acc[(label, on_main)]
+                print(f"  {label:34s} {'main  ' if on_main else 'helper'} {1000 * s:8.1f} ms "
+                      f"in {calls[(label, on_main)]:3d} calls, {1000 * s / calls[(label, on_main)]:6.2f} ms "
+                      f"per call")
+    named = sum(v for (label, on_main), v in acc.items()
+                if on_main and label != "decide, all of it" and not label.startswith(" "))
+    print(f"  {'rest of decide (e.g. deleting the':34s} main   {1000 * (inside - named):8.1f} ms"
+          f"\n  {'  used context on the main thread)':34s}")
+    print(f"  {'outside decide (kernel, tactics)':34s} main   {1000 * (main - inside):8.1f} ms")
+
+
+def fig_phases() -> None:
+    _profile_phases(True)
+    _profile_phases(False)
+
+
 FIGURES = {"intermediate": fig_intermediate, "auto": fig_auto, "startup": fig_startup,
-           "warm": fig_warm, "loop": fig_loop, "ode": fig_ode, "memory": fig_memory}
+           "warm": fig_warm, "loop": fig_loop, "ode": fig_ode, "memory": fig_memory,
+           "phases": fig_phases}
 
 
 def main(argv: list[str]) -> None:
