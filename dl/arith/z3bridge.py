@@ -422,19 +422,87 @@ def _resources(solver) -> int:
     return 0
 
 
-def _fresh_solver() -> tuple["z3.Context", "z3.Solver"]:
-    """A new context and a solver in it, with the fixed seed, already set up (z3 builds its
-    solver lazily on first use; that setup costs as much as a small question)."""
-    ctx = z3.Context()
+class _Prepared:
+    """What one question needs from z3, made before the question is known: a context of its
+    own, a solver in it (parameters set, already set up) and a parser context.  ``budget`` is
+    the ``(rlimit, timeout in ms)`` the solver was given; a question with another budget sets
+    its own (see :func:`_ask`)."""
+    __slots__ = ("ctx", "solver", "parser", "budget", "shared")
+
+    def __init__(self, ctx, solver, parser, budget, shared=False):
+        self.ctx, self.solver, self.parser, self.budget = ctx, solver, parser, budget
+        self.shared = shared            # a context used before (z3's step count goes on)
+
+
+def _budget_params(rlimit: int, cap: float) -> tuple[int, int]:
+    return rlimit, max(1, int(cap * 1000))
+
+
+#: the budget of a question asked with the default timeout: what the helper sets ahead
+_DEFAULT_BUDGET = _budget_params(*budget(DEFAULT_TIMEOUT))
+
+
+def _new_solver(ctx: "z3.Context", params: tuple[int, int]) -> "z3.Solver":
+    """A solver in ``ctx`` with the fixed seed and the budget ``params``, already set up.
+
+    The parameters go in one call *before* the solver is set up: z3 then only records them
+    (``Z3_solver_set_params`` validates and re-configures only a solver that exists) and
+    builds the solver with them — the same parameters in the same place at ``check`` as the
+    seed set before set-up and the budget after it (``tests/test_speed_oracle_equiv.py``).
+    z3 sets its solver up lazily on first use; that costs as much as a small question."""
     solver = z3.Solver(ctx=ctx)
-    solver.set("random_seed", 0)
+    solver.set("random_seed", 0, "rlimit", params[0], "timeout", params[1])
     solver.num_scopes()                 # makes z3 set the solver up now
-    return ctx, solver
+    return solver
+
+
+def _new_parser(ctx: "z3.Context"):
+    """A parser context (a z3 ``cmd_context`` on ``ctx``'s terms): the part of
+    ``parse_smt2_string`` that does not depend on the text, made ahead of time.  It is freed
+    right after its one use (:func:`_parse`), so the terms z3 makes and frees happen in the
+    same order as with ``parse_smt2_string``, which makes and frees its own."""
+    parser = z3.Z3_mk_parser_context(ctx.ref())
+    z3.Z3_parser_context_inc_ref(ctx.ref(), parser)
+    return parser
+
+
+def _fresh_solver(params: tuple[int, int] = _DEFAULT_BUDGET) -> _Prepared:
+    """A new context with a solver and a parser context in it (see :class:`_Prepared`)."""
+    ctx = z3.Context()
+    solver = _new_solver(ctx, params)
+    return _Prepared(ctx, solver, _new_parser(ctx), params)
+
+
+def _parse(prepared: _Prepared, text: str) -> None:
+    """Parse ``text`` with the prepared parser context, free the parser, and assert what it
+    read (``solver.add`` of the parsed vector, without wrapping each term in Python)."""
+    ref = prepared.ctx.ref()
+    parser, prepared.parser = prepared.parser, None
+    try:
+        vec = z3.Z3_parser_context_from_string(ref, parser, text)
+    finally:
+        z3.Z3_parser_context_dec_ref(ref, parser)
+    z3.Z3_ast_vector_inc_ref(ref, vec)
+    try:
+        for i in range(z3.Z3_ast_vector_size(ref, vec)):
+            z3.Z3_solver_assert(ref, prepared.solver.solver, z3.Z3_ast_vector_get(ref, vec, i))
+    finally:
+        z3.Z3_ast_vector_dec_ref(ref, vec)
+
+
+def _discard(prepared: _Prepared) -> None:
+    """Free a used context (deleting one costs about a millisecond: its terms, two tables)."""
+    if prepared.parser is not None:
+        z3.Z3_parser_context_dec_ref(prepared.ctx.ref(), prepared.parser)
+        prepared.parser = None
+    prepared.solver = None
+    prepared.ctx = None
 
 
 class _FreshSolvers:
-    """Fresh solvers, each in a fresh context, the next one made ahead of time by a helper
-    thread while z3 works on the current question (ctypes releases the GIL during both).
+    """Fresh solvers, each in a fresh context, made ahead of time by a helper thread while z3
+    works on the current question (ctypes releases the GIL during both); the same thread
+    deletes the contexts that were used.
 
     Every solver is made by :func:`_fresh_solver` and used for one question only, so answers
     do not depend on this (``tests/test_oracle_budget.py`` compares with solvers made on the
@@ -446,24 +514,50 @@ class _FreshSolvers:
         self._reset()
 
     def _reset(self) -> None:
-        import queue
-        self._ready: "queue.Queue" = queue.Queue(maxsize=1)
-        self._busy = threading.Lock()
+        self._cv = threading.Condition()
+        self._slot: _Prepared | None = None       # the next solver, made ahead
+        self._used: list[_Prepared] = []          # contexts to delete
+        self._busy = threading.Lock()             # held while the helper is inside z3
         self._thread: threading.Thread | None = None
 
     def _run(self) -> None:
         while True:
-            with self._busy:
-                made = _fresh_solver()
-            self._ready.put(made)        # waits (idle, outside z3) until the next question
+            with self._cv:
+                while self._slot is not None and not self._used:
+                    self._cv.wait()
+                used, self._used = self._used, []
+                make = self._slot is None
+            with self._busy:             # the last references go here, so z3 frees here
+                while used:
+                    _discard(used.pop())
+                made = _fresh_solver() if make else None
+            if made is not None:
+                with self._cv:
+                    self._slot = made
+                    self._cv.notify_all()
+                del made
 
-    def take(self) -> tuple["z3.Context", "z3.Solver"]:
+    def take(self) -> _Prepared:
         if not self.enabled:
             return _fresh_solver()
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._run, name="z3-solvers", daemon=True)
-            self._thread.start()
-        return self._ready.get()
+        with self._cv:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name="z3-solvers", daemon=True)
+                self._thread.start()
+            while self._slot is None:
+                self._cv.wait()
+            made, self._slot = self._slot, None
+            self._cv.notify_all()
+        return made
+
+    def release(self, used: _Prepared) -> None:
+        """Hand a used context to the helper to delete (or delete it now, helper off)."""
+        if not self.enabled or self._thread is None:
+            _discard(used)
+            return
+        with self._cv:
+            self._used.append(used)
+            self._cv.notify_all()
 
     def before_fork(self) -> None:
         self._busy.acquire()
@@ -475,23 +569,60 @@ class _FreshSolvers:
         self._reset()                    # the helper thread does not exist in the child
 
 
+class SharedContext:
+    """**For study only** (``bench/oracle_independence.py``; never the default, never used by
+    :func:`decide`): every question in one z3 context, each with a new solver and parser in
+    it.  z3 numbers terms per context and reuses the numbers of freed terms (``id_gen`` in
+    ``src/util/id_gen.h``: freed ids are handed out again, last freed first), and an SMT-LIB
+    ``(reset)`` through the API does not renew the term manager (``cmd_context::reset`` with a
+    manager it does not own), so in a shared context the terms of a question get numbers
+    that depend on what was asked before; z3's heuristics order by those numbers."""
+
+    def __init__(self) -> None:
+        self.ctx = z3.Context()
+
+    def take(self) -> _Prepared:
+        solver = _new_solver(self.ctx, _DEFAULT_BUDGET)
+        return _Prepared(self.ctx, solver, _new_parser(self.ctx), _DEFAULT_BUDGET, shared=True)
+
+    def release(self, used: _Prepared) -> None:
+        _discard(used)
+
+
 _solvers = _FreshSolvers()
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(before=_solvers.before_fork, after_in_parent=_solvers.after_fork_in_parent,
                         after_in_child=_solvers.after_fork_in_child)
 
 
-def _ask(formula: Formula, query: _Query, rlimit: int, cap: float, start: float) -> OracleAnswer:
+def _ask(formula: Formula, query: _Query, rlimit: int, cap: float, start: float,
+         solvers=None) -> OracleAnswer:
+    """Ask z3 about ``query`` in a fresh context (``solvers``: where solvers come from; only
+    ``bench/oracle_independence.py`` passes another source, :class:`SharedContext`)."""
     settings.asked += 1
-    ctx, solver = _solvers.take()       # fresh for this question: see the module docstring
+    source = _solvers if solvers is None else solvers
+    prepared = source.take()            # fresh for this question: see the module docstring
     try:
-        solver.set("rlimit", rlimit, "timeout", max(1, int(cap * 1000)))   # one z3 call
-        solver.add(z3.parse_smt2_string(query.text, ctx=ctx))
+        return _ask_in(formula, query, rlimit, cap, start, prepared)
+    finally:
+        source.release(prepared)
+
+
+def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: float,
+            prepared: _Prepared) -> OracleAnswer:
+    solver = prepared.solver
+    try:
+        params = _budget_params(rlimit, cap)
+        if params != prepared.budget:   # not the default budget the helper set
+            solver.set("rlimit", params[0], "timeout", params[1])
+        _parse(prepared, query.text)
+        # z3 counts steps per context; the budget is counted from the check's start
+        before = _resources(solver) if prepared.shared else 0
         verdict = solver.check()
     except z3.Z3Exception as exc:  # e.g. interrupted, or a parser limit
         return OracleAnswer("unknown", time.perf_counter() - start, f"z3 error: {exc}")
     seconds = time.perf_counter() - start
-    used = _resources(solver)
+    used = _resources(solver) - before
     if verdict == z3.unsat:
         return OracleAnswer("valid", seconds, resources=used)
     if verdict == z3.unknown:
@@ -504,16 +635,42 @@ def _ask(formula: Formula, query: _Query, rlimit: int, cap: float, start: float)
                    f"depends on the machine's load")
         return OracleAnswer("unknown", seconds, f"z3 gave no answer (unknown): {why}",
                             resources=used)
-    return _checked_counterexample(formula, solver.model(), ctx, query, seconds, used)
+    return _checked_counterexample(formula, solver.model(), prepared.ctx, query, seconds, used)
+
+
+def _model_values(model, ctx, names) -> dict[str, "z3.ExprRef | str"]:
+    """The model's value of each variable ``names``: z3's exact numeral text where the model
+    gives the variable a rational number (read from the model's constants, four z3 calls
+    each), else the value of ``model.eval(x, model_completion=True)`` (an algebraic number, a
+    variable the model leaves free) — the same values ``eval`` gives the rational ones."""
+    ref, m = ctx.ref(), model.model
+    wanted = {f"v_{n}": n for n in names}
+    found: dict[str, "z3.ExprRef | str"] = {}
+    for i in range(z3.Z3_model_get_num_consts(ref, m)):
+        decl = z3.Z3_model_get_const_decl(ref, m, i)
+        name = wanted.get(z3.Z3_get_symbol_string(ref, z3.Z3_get_decl_name(ref, decl)))
+        if name is None or z3.Z3_get_domain_size(ref, decl) != 0:
+            continue
+        value = z3.Z3_model_get_const_interp(ref, m, decl)
+        if value is not None and z3.Z3_is_numeral_ast(ref, value) \
+                and z3.Z3_get_sort_kind(ref, z3.Z3_get_sort(ref, value)) == z3.Z3_REAL_SORT:
+            found[name] = z3.Z3_get_numeral_string(ref, value)
+    for n in names:
+        if n not in found:
+            found[n] = model.eval(z3.Real(f"v_{n}", ctx), model_completion=True)
+    return found
 
 
 def _checked_counterexample(formula, model, ctx, query: _Query, seconds: float,
                             used: int) -> OracleAnswer:
     env: dict[str, Fraction] = {}
     irrational = []
+    values = _model_values(model, ctx, list(query.vars))
     for name in query.vars:
-        val = model.eval(z3.Real(f"v_{name}", ctx), model_completion=True)
-        if z3.is_rational_value(val):
+        val = values[name]
+        if type(val) is str:
+            env[name] = Fraction(val)              # z3's own exact text ("-22/7")
+        elif z3.is_rational_value(val):
             # z3's own exact text ("-22/7"): as_fraction builds four z3 terms to say the same
             env[name] = Fraction(z3.Z3_get_numeral_string(val.ctx_ref(), val.as_ast()))
         elif z3.is_algebraic_value(val):
