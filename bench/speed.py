@@ -101,9 +101,13 @@ def timed_verify(path: Path, with_script: bool = True) -> tuple[float, float, in
     return total, clock.seconds, clock.calls, [e.status for e in result.entries] or [result.error]
 
 
-def _main_thread(z3s: float) -> str:
+def _main_thread(z3s: float, total: float) -> str:
+    """The main thread's share, and the rest: the helper thread, which makes each question's
+    fresh z3 context ahead of time and deletes the used ones (z3's cost of a context of its
+    own per question: see bench/oracle_independence.py for why contexts are not shared)."""
     t = LAST_MAIN_THREAD[0]
-    return f"main thread {t:5.2f} s ({t / z3s:4.2f}x z3, {100 * z3s / t:4.1f}% z3)"
+    return (f"main thread {t:5.2f} s ({t / z3s:4.2f}x z3, {100 * z3s / t:4.1f}% z3), "
+            f"helper thread (fresh contexts) {total - t:5.2f} s")
 
 
 REPEAT = 3      # in-process figures: the run with the least CPU time of this many
@@ -119,7 +123,7 @@ def fig_intermediate() -> None:
                   for _ in range(REPEAT)])
     (total, z3s, n, st), LAST_MAIN_THREAD[0] = best[:4], best[4]
     print(f"intermediate (script): {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"ratio {total / z3s:5.2f}x; {_main_thread(z3s)}  [{', '.join(st)}]  "
+          f"ratio {total / z3s:5.2f}x; {_main_thread(z3s, total)}  [{', '.join(st)}]  "
           f"(goal <= 1.3x; {load()})")
 
 
@@ -134,7 +138,7 @@ def fig_auto() -> None:
     best = _best(runs)
     (total, z3s, n, st), LAST_MAIN_THREAD[0] = best[:4], best[4]
     print(f"intermediate (auto):   {total:7.2f} s total, z3 check {z3s:6.2f} s in {n} calls, "
-          f"z3 share {100 * z3s / total:5.1f}%; {_main_thread(z3s)}  [{', '.join(st)}]  "
+          f"z3 share {100 * z3s / total:5.1f}%; {_main_thread(z3s, total)}  [{', '.join(st)}]  "
           f"(goal >= 50%; {load()})")
 
 
