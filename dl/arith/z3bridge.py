@@ -25,7 +25,12 @@ limit reached".
 order of first occurrence, never in set or hash order) and parsed by z3 into a context of its
 own, with fixed random seeds: z3's heuristics depend on the ids of terms, so a context shared
 with earlier questions would make answers depend on what was asked before (and on cache hits
-and ``--jobs``).
+and ``--jobs``).  Measured, not assumed: ``bench/oracle_independence.py`` asks every obligation
+of the corpus in one shared context (:class:`SharedContext`, in two orders) and in fresh ones;
+in a shared context z3's amount of work changes with the order of the questions, so a
+question near its budget could change its verdict.  A context costs z3 about 4-6 ms of CPU to
+make (two hash tables of 512Ki cells, ``ast_table`` in z3's ``src/ast/ast.h``) and 1-2 ms to
+delete; a helper thread does both while z3 solves.
 
 Translation is exact: numbers become z3 rationals, never floats; ``abs``, ``min`` and ``max``
 are z3 ``ite`` terms.  Division by zero has no fixed value in dL, so before asking z3 we
