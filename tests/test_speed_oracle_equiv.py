@@ -125,3 +125,33 @@ def test_used_contexts_are_deleted_by_the_helper():
     z3bridge.decide(parse_formula("x > 1 -> x > 0"))
     after = sum(isinstance(o, z3.Context) for o in gc.get_objects())
     assert after - before <= 3
+
+
+def test_a_failure_of_the_helper_reaches_the_asking_thread(monkeypatch):
+    # if z3 cannot make a context, the question fails loudly instead of waiting forever
+    helper = z3bridge._FreshSolvers()
+    real = z3bridge._fresh_solver
+    calls = []
+
+    def failing(*a):
+        calls.append(1)
+        if len(calls) == 1:
+            raise z3.Z3Exception("no memory")
+        return real(*a)
+    monkeypatch.setattr(z3bridge, "_fresh_solver", failing)
+    import threading
+    got = []
+
+    def ask():
+        for _ in range(2):
+            try:
+                got.append(helper.take())
+            except z3.Z3Exception as exc:
+                got.append(exc)
+    asker = threading.Thread(target=ask, daemon=True)
+    asker.start()
+    asker.join(60)                       # a helper that died would leave take() waiting
+    assert not asker.is_alive(), "take() waits forever after the helper failed"
+    assert isinstance(got[0], z3.Z3Exception)
+    assert got[1].solver is not None     # the helper goes on making solvers
+    helper.release(got[1])

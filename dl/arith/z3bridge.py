@@ -520,7 +520,7 @@ class _FreshSolvers:
 
     def _reset(self) -> None:
         self._cv = threading.Condition()
-        self._slot: _Prepared | None = None       # the next solver, made ahead
+        self._slot: _Prepared | Exception | None = None   # the next solver, made ahead
         self._used: list[_Prepared] = []          # contexts to delete
         self._busy = threading.Lock()             # held while the helper is inside z3
         self._thread: threading.Thread | None = None
@@ -535,7 +535,10 @@ class _FreshSolvers:
             with self._busy:             # the last references go here, so z3 frees here
                 while used:
                     _discard(used.pop())
-                made = _fresh_solver() if make else None
+                try:
+                    made = _fresh_solver() if make else None
+                except Exception as exc:  # noqa: BLE001 - handed to the asking thread
+                    made = exc            # (raised there by take(), never swallowed)
             if made is not None:
                 with self._cv:
                     self._slot = made
@@ -553,6 +556,8 @@ class _FreshSolvers:
                 self._cv.wait()
             made, self._slot = self._slot, None
             self._cv.notify_all()
+        if isinstance(made, Exception):
+            raise made
         return made
 
     def release(self, used: _Prepared) -> None:
