@@ -14,14 +14,16 @@ counterexample, and z3's amount of work (``rlimit count``) — are compared:
   shared-rev  the same, in the reverse order, in another shared context
 
 ``fresh`` must equal ``reference`` and ``fresh-rev`` everywhere: that is what the bridge
-promises.  The shared path may become the default only if it equals them everywhere *and*
+promises — except z3's amount of work on questions that run for seconds, which z3 itself does
+not repeat (its nonlinear strategy gives sub-strategies wall-clock slices; such cases are
+re-asked by the reference path to show it, see ``_only_unrepeatable_work``).  The shared path may become the default only if it equals them everywhere *and*
 there is a reason it must (see ``SharedContext``'s docstring for why there is none).
 
 The obligations are the SMT-LIB files ``dl verify --dump-smt DIR`` writes (each names its dL
 formula in its second line, and its budget); ``--make-dump`` writes them for every archive
 of ``models/`` (with ``models/open/``) and ``tests/corpus/``.
 
-    .venv/bin/python bench/oracle_independence.py --make-dump     # once (minutes of CPU)
+    .venv/bin/python bench/oracle_independence.py --make-dump     # once (~10 min CPU, models/open/)
     .venv/bin/python bench/oracle_independence.py [--dump DIR] [--limit N] [--paths ...]
 """
 from __future__ import annotations
@@ -173,6 +175,31 @@ def compare(name_a: str, a: dict, name_b: str, b: dict) -> int:
     return differ
 
 
+def _only_unrepeatable_work(obligations: list[Obligation], results: dict) -> bool:
+    """Where fresh contexts differ from the reference only in z3's amount of work, is that
+    because z3 itself does not repeat it?  z3's strategy for nonlinear real arithmetic is a
+    portfolio of sub-strategies each given a *wall-clock* slice (``try_for(..., 4000)`` and
+    more in ``src/tactic/smtlogics/qfnra_tactic.cpp``), so a question that runs for seconds
+    does a load-dependent amount of work even in one process with the plain API."""
+    by_name = {ob.name: ob for ob in obligations}
+    suspects = sorted({k for n in ("fresh", "fresh-rev") if n in results
+                       for k, v in results[n].items() if not agree(results["reference"][k], v)})
+    ok = True
+    for k in suspects:
+        ref = results["reference"][k]
+        others = [results[n][k] for n in ("fresh", "fresh-rev") if n in results]
+        if any(o[:2] != ref[:2] for o in others):
+            ok = False                 # a verdict or a counterexample: never excused
+            continue
+        again = [ask_reference(by_name[k])[2] for _ in range(2)]
+        repeatable = len({ref[2], *again}) == 1
+        print(f"  {k}: reference work {ref[2]:,}, again {again[0]:,} and {again[1]:,}: "
+              + ("z3 repeats itself, the bridge does not: a real difference" if repeatable
+                 else "z3 itself does not repeat this amount of work (wall-clock slices)"))
+        ok = ok and not repeatable
+    return ok
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dump", type=Path, default=DEFAULT_DUMP)
@@ -205,6 +232,8 @@ def main(argv: list[str]) -> int:
         differ["shared order"] = compare("shared", results["shared"], "shared-rev",
                                          results["shared-rev"])
     fresh_ok = all(differ.get(n, 0) == 0 for n in ("fresh", "fresh-rev"))
+    if not fresh_ok and "reference" in results:
+        fresh_ok = _only_unrepeatable_work(obligations, results)
     print("fresh contexts: " + ("the same answers everywhere" if fresh_ok else "DIFFER"))
     if any(n in differ for n in ("shared", "shared-rev")):
         same = all(differ.get(n, 0) == 0 for n in ("shared", "shared-rev", "shared order"))
