@@ -304,6 +304,17 @@ class Differential(Term):
         _set(self, "term", term)
 
 
+def _init_application(self, name: str, args: tuple[Term, ...] = ()) -> None:
+    """The constructor of a symbol applied to terms (:class:`Apply`, :class:`PredApply`)."""
+    check_name(name)
+    args = tuple(args)
+    for a in args:
+        if type(a) not in _TERM_TYPES:
+            _refuse(Term, a, f"an argument of {name}")
+    _set(self, "name", name)
+    _set(self, "args", args)
+
+
 @_node
 class Apply(Term):
     """A function symbol applied to arguments; ``c()`` is a constant symbol."""
@@ -311,14 +322,7 @@ class Apply(Term):
     name: str
     args: tuple[Term, ...]
 
-    def __init__(self, name: str, args: tuple[Term, ...] = ()) -> None:
-        check_name(name)
-        args = tuple(args)
-        for a in args:
-            if type(a) not in _TERM_TYPES:
-                _refuse(Term, a, f"an argument of {name}")
-        _set(self, "name", name)
-        _set(self, "args", args)
+    __init__ = _init_application
 
 
 @_node
@@ -431,14 +435,7 @@ class PredApply(Formula):
     name: str
     args: tuple[Term, ...]
 
-    def __init__(self, name: str, args: tuple[Term, ...] = ()) -> None:
-        check_name(name)
-        args = tuple(args)
-        for a in args:
-            if type(a) not in _TERM_TYPES:
-                _refuse(Term, a, f"an argument of {name}")
-        _set(self, "name", name)
-        _set(self, "args", args)
+    __init__ = _init_application
 
 
 @_node
