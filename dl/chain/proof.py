@@ -70,32 +70,38 @@ def focus(s: ProofSession, g: int, keep: set[int]) -> int:
 
     ```
         Γk ⊢ Δ
-      ───────── (WL, once per dropped fact)     Γk: the facts that mention only robots in keep
+      ───────── (W, one kernel step)     Γk: the facts that mention only robots in keep
         Γ ⊢ Δ
     ```
     Sound (weakening); it is what keeps every link's obligations as small as the
     intermediate model's, whatever N is."""
     seq = s.sequent(g)
-    for i in reversed(range(len(seq.ante))):
-        if not robots(seq.ante[i]) <= keep:
-            (g,) = s.apply(g, "hide", -(i + 1))
+    return keep_ante(s, g, [i for i, f in enumerate(seq.ante) if robots(f) <= keep])
+
+
+def keep_ante(s: ProofSession, g: int, keep: list[int]) -> int:
+    """Weaken the antecedent to its 0-based positions ``keep`` (the succedent stays) in one
+    kernel step, ``weaken``; no step when nothing is dropped."""
+    seq = s.sequent(g)
+    if len(keep) == len(seq.ante):
+        return g
+    (g,) = s.apply(g, "weaken", tuple(-(i + 1) for i in keep),
+                   tuple(range(1, len(seq.succ) + 1)))
     return g
 
 
 def tidy(s: ProofSession, g: int, drop_vars: frozenset[str] = frozenset()) -> int:
     """Weaken away facts stated twice (the loop keeps the constants both in J and in its
     constant context) and facts about ``drop_vars``: every later lemma hides what it does not
-    use, one kernel step per fact, so a shorter context is a shorter proof."""
+    use, so a shorter context is a smaller question for z3."""
     seq = s.sequent(g)
     seen: set[Formula] = set()
-    drop = []
+    kept = []
     for i, f in enumerate(seq.ante):
-        if f in seen or free_vars(f) & drop_vars:
-            drop.append(i)
+        if not (f in seen or free_vars(f) & drop_vars):
+            kept.append(i)
         seen.add(f)
-    for i in reversed(drop):
-        (g,) = s.apply(g, "hide", -(i + 1))
-    return g
+    return keep_ante(s, g, kept)
 
 
 # ───────────────────────────── the names of one link ─────────────────────────────
@@ -316,10 +322,7 @@ def _is_gap(f: Formula) -> bool:
 
 def _keep_only(s: ProofSession, g: int, pred) -> int:
     seq = s.sequent(g)
-    for i in reversed(range(len(seq.ante))):
-        if not pred(seq.ante[i]):
-            (g,) = s.apply(g, "hide", -(i + 1))
-    return g
+    return keep_ante(s, g, [i for i, f in enumerate(seq.ante) if pred(f)])
 
 
 def _hide_fact(s: ProofSession, g: int, f: Formula) -> int:
@@ -436,8 +439,8 @@ def prove_link(s: ProofSession, g: int, link: Link) -> None:
 
 def keep_for_the_arithmetic(s: ProofSession, g: int, link: Link) -> int:
     """Weaken to the facts the arithmetic after the ODE uses (the lemmas name them in their
-    ``using`` lists).  Each of those ~20 lemmas hides every other fact one kernel step at a
-    time, so dropping the unused ones once saves a fifth of the link's steps.  (Link 1 keeps
+    ``using`` lists).  Each of those ~20 lemmas weakens to its own facts, so dropping the
+    unused ones once makes each of those steps smaller.  (Link 1 keeps
     everything: its invariant also restates the constants and the leader's facts.)"""
     px, py, fx, fy, fvy = link.px, link.py, link.fx, link.fy, link.fvy
     needed = {formula(f) for f in [
