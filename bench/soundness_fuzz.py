@@ -434,6 +434,11 @@ def _rule_moves(gen: Gen):
         ("cut", lambda s: [(gen.formula(1),)]),
         ("ghost", lambda s: [(r.choice(VARS + ("z", "x_0")), gen.term(1))]),
         ("hide", lambda s: [(p,) for p in pos(s)]),
+        # one-step weakening: a random sub-sequent, and every position on the wrong side
+        # (succedent positions listed as antecedent ones: must be refused)
+        ("weaken", lambda s: [(tuple(-(i + 1) for i in range(len(s.ante)) if r.random() < 0.5),
+                               tuple(i + 1 for i in range(len(s.succ)) if r.random() < 0.5)),
+                              (tuple(pos(s)), ()), ((), tuple(pos(s)))]),
         ("loop", lambda s: [(p, gen.formula(1)) for p in pos(s)]),
         ("dC", lambda s: [(p, gen.atom()) for p in pos(s)]),
         ("dG", lambda s: [(p, r.choice(VARS + ("z",)), gen.term(1), gen.term(1)) for p in pos(s)]),
