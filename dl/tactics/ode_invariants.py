@@ -27,20 +27,34 @@ MAX_INTEGRALS = 3
 MAX_VARIABLES = 5
 
 
-def first_integrals(ode: ODE, max_degree: int = MAX_DEGREE,
-                    limit: int = MAX_INTEGRALS) -> list[Term]:
-    """Polynomial first integrals of ``ode`` up to ``max_degree`` (at most ``limit``), each
-    non-constant, as dL terms; ``[]`` if the right-hand sides are not polynomial."""
+def _polynomial_field(ode: ODE, max_variables: int, parameters: bool = True):
+    """``(xs, rhs)``: the ODE's variables as sympy symbols and its right-hand sides expanded,
+    by variable name — if it has 1 to ``max_variables`` variables and every right-hand side is
+    a polynomial in them (other variables allowed as coefficients only if ``parameters``);
+    else None.  The shared precondition of every search below."""
     names = list(ode.variables)
-    if not names or len(names) > MAX_VARIABLES:
-        return []
+    if not names or len(names) > max_variables:
+        return None
     xs = [sympy.Symbol(x, real=True) for x in names]
     try:
         rhs = {x: sympy.expand(sympy_bridge.to_sympy(t)) for x, t in ode.equations}
     except sympy_bridge.NotPolynomial:
+        return None
+    for e in rhs.values():
+        if not e.is_polynomial(*xs) or e.has(sympy.Function) or \
+                (not parameters and e.free_symbols - set(xs)):
+            return None
+    return xs, rhs
+
+
+def first_integrals(ode: ODE, max_degree: int = MAX_DEGREE,
+                    limit: int = MAX_INTEGRALS) -> list[Term]:
+    """Polynomial first integrals of ``ode`` up to ``max_degree`` (at most ``limit``), each
+    non-constant, as dL terms; ``[]`` if the right-hand sides are not polynomial."""
+    field = _polynomial_field(ode, MAX_VARIABLES)
+    if field is None:
         return []
-    if any(not e.is_polynomial(*xs) or e.has(sympy.Function) for e in rhs.values()):
-        return []
+    xs, rhs = field
     monomials = [sympy.Mul(*c) for d in range(1, max_degree + 1)
                  for c in combinations_with_replacement(xs, d)]
     cs = sympy.symbols(f"c0:{len(monomials)}")
@@ -89,17 +103,11 @@ def darboux_polynomials(ode: ODE, max_degree: int = MAX_DEGREE,
     """Polynomials p (degree ≥ 1, up to ``max_degree``) with ``p' = λ·p`` for a rational
     constant λ ≠ 0, as ``(p, λ)`` dL terms (at most ``limit``); ``[]`` when the right-hand
     sides are not polynomial with numeric coefficients."""
-    names = list(ode.variables)
-    if not names or len(names) > MAX_VARIABLES - 1:
+    # parameters would make λ symbolic: not searched
+    field = _polynomial_field(ode, MAX_VARIABLES - 1, parameters=False)
+    if field is None:
         return []
-    xs = [sympy.Symbol(x, real=True) for x in names]
-    try:
-        rhs = {x: sympy.expand(sympy_bridge.to_sympy(t)) for x, t in ode.equations}
-    except sympy_bridge.NotPolynomial:
-        return []
-    if any(not e.is_polynomial(*xs) or e.has(sympy.Function) or (e.free_symbols - set(xs))
-           for e in rhs.values()):
-        return []                       # parameters would make λ symbolic: not searched
+    xs, rhs = field
     jac = sympy.Matrix([[sympy.diff(rhs[x.name], y).subs({z: 0 for z in xs}) for y in xs]
                         for x in xs])
     try:
@@ -152,20 +160,15 @@ def darboux_polynomials(ode: ODE, max_degree: int = MAX_DEGREE,
 
 def lyapunov_function(ode: ODE) -> Term | None:
     """V for a homogeneous linear ODE with rational coefficients (V' = -Σ x² ≤ 0), or None."""
-    names = list(ode.variables)
-    if not names or len(names) > MAX_VARIABLES - 1:
+    field = _polynomial_field(ode, MAX_VARIABLES - 1, parameters=False)
+    if field is None:
         return None
-    xs = [sympy.Symbol(x, real=True) for x in names]
-    try:
-        rhs = {x: sympy.expand(sympy_bridge.to_sympy(t)) for x, t in ode.equations}
-    except sympy_bridge.NotPolynomial:
-        return None
+    xs, rhs = field
     n = len(xs)
     a = sympy.zeros(n, n)
     for i, x in enumerate(xs):
         e = rhs[x.name]
-        if not e.is_polynomial(*xs) or e.free_symbols - set(xs) or sympy.Poly(e, *xs).total_degree() > 1 \
-                or e.subs({z: 0 for z in xs}) != 0:
+        if sympy.Poly(e, *xs).total_degree() > 1 or e.subs({z: 0 for z in xs}) != 0:
             return None                   # not x' = A x with numbers
         for j, y in enumerate(xs):
             a[i, j] = sympy.diff(e, y)
