@@ -68,22 +68,29 @@ def first_integrals(ode: ODE, max_degree: int = MAX_DEGREE,
     except (ValueError, TypeError, NotImplementedError):
         return []
     out: list[Term] = []
+    for q in _basis_polynomials(solution, cs, monomials):
+        if q == 0 or not (q.free_symbols & set(xs)):
+            continue
+        try:
+            out.append(sympy_bridge.from_sympy(q))
+        except sympy_bridge.NotPolynomial:
+            continue
+        if len(out) >= limit:
+            return out
+    return out
+
+
+def _basis_polynomials(solution, cs, monomials):
+    """The polynomials Σ cᵢ·mᵢ of a basis of the solution space of a linear system in the
+    coefficients ``cs`` (one per free coefficient, set to 1 and the others to 0), each with its
+    parameters' denominators cleared."""
     for sol in solution:
         free = sorted(set().union(*(sympy.sympify(v).free_symbols for v in sol)) & set(cs),
                       key=str)
         for k in free:
             vec = [sympy.sympify(v).subs({f: (1 if f == k else 0) for f in free}) for v in sol]
             q = sympy.expand(sum(v * m for v, m in zip(vec, monomials)))
-            q = sympy.expand(q * sympy.denom(sympy.together(q)))     # clear parameters' denominators
-            if q == 0 or not (q.free_symbols & set(xs)):
-                continue
-            try:
-                out.append(sympy_bridge.from_sympy(q))
-            except sympy_bridge.NotPolynomial:
-                continue
-            if len(out) >= limit:
-                return out
-    return out
+            yield sympy.expand(q * sympy.denom(sympy.together(q)))
 
 
 # ───────────────────────────── Darboux polynomials ─────────────────────────────
@@ -131,23 +138,17 @@ def darboux_polynomials(ode: ODE, max_degree: int = MAX_DEGREE,
             solution = sympy.linsolve(equations, cs)
         except (ValueError, TypeError, NotImplementedError):
             continue
-        for sol in solution:
-            free = sorted(set().union(*(sympy.sympify(v).free_symbols for v in sol)) & set(cs),
-                          key=str)
-            for k in free:
-                vec = [sympy.sympify(v).subs({f: (1 if f == k else 0) for f in free}) for v in sol]
-                q = sympy.expand(sum(v * m for v, m in zip(vec, monomials)))
-                q = sympy.expand(q * sympy.denom(sympy.together(q)))
-                if q == 0 or not (q.free_symbols & set(xs)) or any(
-                        sympy.rem(q, r, *xs) == 0 for r in seen):
-                    continue                    # (a power or multiple of one found already)
-                seen.add(q)
-                try:
-                    out.append((sympy_bridge.from_sympy(q), sympy_bridge.from_sympy(lam)))
-                except sympy_bridge.NotPolynomial:
-                    continue
-                if len(out) >= limit:
-                    return out
+        for q in _basis_polynomials(solution, cs, monomials):
+            if q == 0 or not (q.free_symbols & set(xs)) or any(
+                    sympy.rem(q, r, *xs) == 0 for r in seen):
+                continue                    # (a power or multiple of one found already)
+            seen.add(q)
+            try:
+                out.append((sympy_bridge.from_sympy(q), sympy_bridge.from_sympy(lam)))
+            except sympy_bridge.NotPolynomial:
+                continue
+            if len(out) >= limit:
+                return out
     return out
 
 
