@@ -9,7 +9,7 @@ counterexample, and z3's amount of work (``rlimit count``) — are compared:
   fresh       the bridge as it is (``z3bridge._ask``: a fresh context per question, made
               ahead by the helper thread), in file order
   fresh-rev   the same, in the reverse order
-  shared      one z3 context for every question (``z3bridge.SharedContext``: a new solver
+  shared      one z3 context for every question (``SharedContext`` below: a new solver
               and parser per question in it), in file order
   shared-rev  the same, in the reverse order, in another shared context
 
@@ -129,10 +129,35 @@ def ask_reference(ob: Obligation) -> tuple:
             used)
 
 
+class SharedContext:
+    """**For this study only** (never used by ``z3bridge.decide``): every question in one z3
+    context, each with a new solver and parser in it.  z3 numbers terms per context and
+    reuses the numbers of freed terms (``id_gen`` in ``src/util/id_gen.h``: freed ids are
+    handed out again, last freed first), and an SMT-LIB ``(reset)`` through the API does not
+    renew the term manager (``cmd_context::reset`` with a manager it does not own), so in a
+    shared context the terms of a question get numbers that depend on what was asked before;
+    z3's heuristics order by those numbers."""
+
+    def __init__(self) -> None:
+        import z3
+        self.ctx = z3.Context()
+
+    def take(self):
+        from dl.arith import z3bridge
+        budget = z3bridge._DEFAULT_BUDGET
+        solver = z3bridge._new_solver(self.ctx, budget)
+        return z3bridge._Prepared(self.ctx, solver, z3bridge._new_parser(self.ctx), budget,
+                                  shared=True)
+
+    def release(self, used) -> None:
+        from dl.arith import z3bridge
+        z3bridge._discard(used)
+
+
 def run(path_name: str, obligations: list[Obligation]) -> tuple[dict, float]:
     from dl.arith import z3bridge
     order = obligations[::-1] if path_name.endswith("-rev") else obligations
-    source = z3bridge.SharedContext() if path_name.startswith("shared") else None
+    source = SharedContext() if path_name.startswith("shared") else None
     start = time.process_time()
     out = {}
     for ob in order:

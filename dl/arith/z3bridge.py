@@ -26,7 +26,7 @@ order of first occurrence, never in set or hash order) and parsed by z3 into a c
 own, with fixed random seeds: z3's heuristics depend on the ids of terms, so a context shared
 with earlier questions would make answers depend on what was asked before (and on cache hits
 and ``--jobs``).  Measured, not assumed: ``bench/oracle_independence.py`` asks every obligation
-of the corpus in one shared context (:class:`SharedContext`, in two orders) and in fresh ones;
+of the corpus in one shared context (its ``SharedContext``, in two orders) and in fresh ones;
 in a shared context z3's amount of work changes with the order of the questions, so a
 question near its budget could change its verdict.  A context costs z3 about 4-6 ms of CPU to
 make (two hash tables of 512Ki cells, ``ast_table`` in z3's ``src/ast/ast.h``) and 1-2 ms to
@@ -579,26 +579,6 @@ class _FreshSolvers:
         self._reset()                    # the helper thread does not exist in the child
 
 
-class SharedContext:
-    """**For study only** (``bench/oracle_independence.py``; never the default, never used by
-    :func:`decide`): every question in one z3 context, each with a new solver and parser in
-    it.  z3 numbers terms per context and reuses the numbers of freed terms (``id_gen`` in
-    ``src/util/id_gen.h``: freed ids are handed out again, last freed first), and an SMT-LIB
-    ``(reset)`` through the API does not renew the term manager (``cmd_context::reset`` with a
-    manager it does not own), so in a shared context the terms of a question get numbers
-    that depend on what was asked before; z3's heuristics order by those numbers."""
-
-    def __init__(self) -> None:
-        self.ctx = z3.Context()
-
-    def take(self) -> _Prepared:
-        solver = _new_solver(self.ctx, _DEFAULT_BUDGET)
-        return _Prepared(self.ctx, solver, _new_parser(self.ctx), _DEFAULT_BUDGET, shared=True)
-
-    def release(self, used: _Prepared) -> None:
-        _discard(used)
-
-
 _solvers = _FreshSolvers()
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(before=_solvers.before_fork, after_in_parent=_solvers.after_fork_in_parent,
@@ -608,7 +588,7 @@ if hasattr(os, "register_at_fork"):
 def _ask(formula: Formula, query: _Query, rlimit: int, cap: float, start: float,
          solvers=None) -> OracleAnswer:
     """Ask z3 about ``query`` in a fresh context (``solvers``: where solvers come from; only
-    ``bench/oracle_independence.py`` passes another source, :class:`SharedContext`)."""
+    ``bench/oracle_independence.py`` passes another source, its ``SharedContext``)."""
     settings.asked += 1
     source = _solvers if solvers is None else solvers
     prepared = source.take()            # fresh for this question: see the module docstring
