@@ -5,24 +5,33 @@ different processes, and the report keeps the input order.
 """
 from __future__ import annotations
 
-import hashlib
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
+from dl.digest import sha256
 from dl.pipeline.locate import project_root, scripts_affected
 from dl.pipeline.results import SCHEMA_VERSION, EntryResult, FileResult
+from dl.records import record
 from dl.tactics.core import Obligation
 from dl.verify import load_proof_module, read_archive, resolve_target, verify_file
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class WorkItem:
     index: int            # position in the whole plan (before sharding)
     model: str            # path of the .kyx file
     proof: str | None     # path of the proof script, if any
     entry: str            # the entry's name: a label only, never used to find the entry
-    position: int = 0     # the entry's 0-based position in its file: how it is found
+    position: int         # the entry's 0-based position in its file: how it is found
+
+    def __init__(self, index: int, model: str, proof: str | None, entry: str,
+                 position: int = 0) -> None:
+        _set = object.__setattr__       # frozen
+        _set(self, "index", index)
+        _set(self, "model", model)
+        _set(self, "proof", proof)
+        _set(self, "entry", entry)
+        _set(self, "position", position)
 
 
 def plan(targets: list[str]) -> tuple[list[WorkItem], list[FileResult]]:
@@ -68,7 +77,7 @@ def plan_record(items: list[WorkItem], spec: str | None) -> dict:
     so ``dl report merge`` can tell a complete set of shards from one with a shard missing, or
     from shards run on another version of a file."""
     k, n = parse_shard(spec) if spec else (1, 1)
-    digest = hashlib.sha256()
+    digest = sha256()
     contents: dict[str, str] = {}
     for it in items:
         # the file's content too: shards run on two versions of a file (a CI job re-run
@@ -76,7 +85,7 @@ def plan_record(items: list[WorkItem], spec: str | None) -> dict:
         # entry would merge into a green report for the new, possibly false, one
         if it.model not in contents:
             try:
-                contents[it.model] = hashlib.sha256(Path(it.model).read_bytes()).hexdigest()
+                contents[it.model] = sha256(Path(it.model).read_bytes()).hexdigest()
             except OSError:
                 contents[it.model] = "unreadable"
         digest.update(f"{it.model}\0{it.position}\0{contents[it.model]}\n".encode("utf-8"))

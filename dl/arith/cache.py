@@ -31,8 +31,9 @@ import json
 import os
 import secrets
 import stat
-from dataclasses import dataclass, field
 from pathlib import Path
+
+from dl.records import record
 
 FORMAT = 2
 
@@ -66,12 +67,19 @@ def _digest(fields: dict) -> str:
                           .encode()).hexdigest()
 
 
-@dataclass
+@record
 class CacheStats:
-    hits: int = 0
-    misses: int = 0
-    stored: int = 0
-    rejected: list[str] = field(default_factory=list)   # files that failed the integrity check
+    hits: int
+    misses: int
+    stored: int
+    rejected: list[str]               # files that failed the integrity check
+
+    def __init__(self, hits: int = 0, misses: int = 0, stored: int = 0,
+                 rejected: list[str] | None = None) -> None:
+        self.hits = hits
+        self.misses = misses
+        self.stored = stored
+        self.rejected = [] if rejected is None else rejected
 
 
 def load_user_key(home: Path | None = None) -> bytes:

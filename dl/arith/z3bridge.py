@@ -44,13 +44,13 @@ import os
 import re
 import threading
 import time
-from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
 
 import z3
 
 from dl.arith.exact import NotEvaluable, eval_formula
+from dl.records import record
 from dl.semantics import free_vars
 from dl.syntax import (
     And, Apply, Cmp, Divide, Equiv, Exists, Expr, FalseF, Forall, Formula, Imply, Minus, Neg, Not,
@@ -88,9 +88,10 @@ def _source_digest() -> str:
     """A digest of this bridge's own code (translation, guards, checks): part of every proof
     cache key, so a cached answer from an earlier — possibly buggy — translation is never
     reused after the bridge changes."""
-    import hashlib
     from pathlib import Path
-    h = hashlib.sha256()
+
+    from dl.digest import sha256       # not hashlib: see dl/digest.py
+    h = sha256()
     for f in (Path(__file__), Path(__file__).with_name("exact.py")):
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
@@ -103,7 +104,7 @@ class Unsupported(ValueError):
     """The formula is outside what the bridge translates (it is then left open)."""
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class OracleAnswer:
     """The oracle's verdict on one formula.
 
@@ -113,9 +114,18 @@ class OracleAnswer:
     """
     status: str
     seconds: float
-    reason: str = ""
-    counterexample: dict[str, str] = field(default_factory=dict)
-    resources: int = 0          # z3's "rlimit count" for this question (0: z3 was not asked)
+    reason: str
+    counterexample: dict[str, str]
+    resources: int              # z3's "rlimit count" for this question (0: z3 was not asked)
+
+    def __init__(self, status: str, seconds: float, reason: str = "",
+                 counterexample: dict[str, str] | None = None, resources: int = 0) -> None:
+        _set = object.__setattr__       # frozen
+        _set(self, "status", status)
+        _set(self, "seconds", seconds)
+        _set(self, "reason", reason)
+        _set(self, "counterexample", {} if counterexample is None else counterexample)
+        _set(self, "resources", resources)
 
     @property
     def valid(self) -> bool:

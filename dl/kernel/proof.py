@@ -7,13 +7,13 @@ apart (``propositional``, ``quantifiers``, ``programs``, ``ode``, ``arithmetic``
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from itertools import compress, repeat
 from operator import is_
 from typing import Callable
 
 from dl import syntax as _syntax
 from dl.arith import z3bridge
+from dl.records import record
 from dl.semantics import SubstitutionClash, all_vars, free_vars
 from dl.syntax import Box, Formula, is_node
 
@@ -24,6 +24,9 @@ from dl.syntax import Box, Formula, is_node
 _FORMULA_TYPES = frozenset(
     c for c in vars(_syntax).values()
     if isinstance(c, type) and issubclass(c, Formula) and c.__module__ == _syntax.__name__)
+
+
+_set = object.__setattr__        # how the frozen records below fill their fields
 
 
 class RuleError(ValueError):
@@ -40,7 +43,8 @@ class ArithmeticNotProved(RuleError):
         self.answer = answer
 
 
-@dataclass(frozen=True, slots=True)
+@record(frozen=True, uncompared=("_names", "_free", "_ia", "_is", "_ta"),
+        hidden=("_names", "_free", "_ia", "_is", "_ta"))
 class Sequent:
     """``ante ⊢ succ``: the conjunction of the antecedent implies the disjunction of the succedent.
 
@@ -53,24 +57,31 @@ class Sequent:
     formulas they change, so a step that changes one formula costs the same however large the
     antecedent has grown (a loop body of n assignments leaves n equations in it).
     ``tests/test_speed_linear.py`` compares it with a plain recomputation."""
+    __slots__ = ("ante", "succ", "_names", "_free", "_ia", "_is", "_ta")
     ante: tuple[Formula, ...]
     succ: tuple[Formula, ...]
     # every variable name in the sequent, once asked for (:meth:`names`)
-    _names: frozenset[str] | None = field(default=None, init=False, compare=False, repr=False)
+    _names: frozenset[str] | None
     # for some stems s, an index i such that every s_j with j < i is a name of the sequent
     # (where fresh_name starts counting); kept by assignb_eq, carried while names only grow
-    _free: dict[str, int] | None = field(default=None, init=False, compare=False, repr=False)
+    _free: dict[str, int] | None
     # name -> positions (0-based, on that side) of the formulas naming it; None until known
-    _ia: "_Index | None" = field(default=None, init=False, compare=False, repr=False)
-    _is: "_Index | None" = field(default=None, init=False, compare=False, repr=False)
+    _ia: "_Index | None"
+    _is: "_Index | None"
     # antecedent: formula class -> positions of the formulas of that class
-    _ta: "_Index | None" = field(default=None, init=False, compare=False, repr=False)
+    _ta: "_Index | None"
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "ante", tuple(self.ante))
-        object.__setattr__(self, "succ", tuple(self.succ))
-        _check_formulas(self.ante)
-        _check_formulas(self.succ)
+    def __init__(self, ante: tuple[Formula, ...], succ: tuple[Formula, ...]) -> None:
+        ante, succ = tuple(ante), tuple(succ)
+        _check_formulas(ante)
+        _check_formulas(succ)
+        _set(self, "ante", ante)
+        _set(self, "succ", succ)
+        _set(self, "_names", None)
+        _set(self, "_free", None)
+        _set(self, "_ia", None)
+        _set(self, "_is", None)
+        _set(self, "_ta", None)
 
     def __str__(self) -> str:
         return f"{', '.join(map(str, self.ante))}  ⊢  {', '.join(map(str, self.succ))}"
@@ -307,22 +318,37 @@ def _index_of(keysets) -> _Index:
     return _Index({k: frozenset(ps) for k, ps in out.items()})
 
 
-@dataclass(frozen=True, slots=True)
+@record(frozen=True)
 class Step:
     """One recorded rule application: ``rule`` on subgoal ``goal`` with ``args``."""
+    __slots__ = ("goal", "rule", "args")
     goal: int
     rule: str
     args: tuple
 
+    def __init__(self, goal: int, rule: str, args: tuple) -> None:
+        _set(self, "goal", goal)
+        _set(self, "rule", rule)
+        _set(self, "args", args)
 
-@dataclass(frozen=True, slots=True)
+
+@record(frozen=True)
 class ArithmeticCertificate:
     """What QE asked the oracle, and its answer — the trusted arithmetic of a proof."""
+    __slots__ = ("obligation", "solver", "version", "seconds", "source")
     obligation: Formula
     solver: str
     version: str
     seconds: float
-    source: str = "solver"       # "solver", or "proof cache" when the oracle answered from it
+    source: str                  # "solver", or "proof cache" when the oracle answered from it
+
+    def __init__(self, obligation: Formula, solver: str, version: str, seconds: float,
+                 source: str = "solver") -> None:
+        _set(self, "obligation", obligation)
+        _set(self, "solver", solver)
+        _set(self, "version", version)
+        _set(self, "seconds", seconds)
+        _set(self, "source", source)
 
 
 _TOKEN = object()

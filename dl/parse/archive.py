@@ -6,11 +6,11 @@ no part in equality, so an archive written out and read back compares equal.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 from typing import Iterator
 
 from dl.parse.errors import DefinitionError, ParseError
 from dl.printer import pretty
+from dl.records import record
 from dl.semantics import (
     SubstitutionClash, UnexpandedProgram, bound_vars, captured, free_vars, prime, substitute,
 )
@@ -31,8 +31,10 @@ INTERPRETED = {"abs": 1, "min": 2, "max": 2}
 INTERPRETED_SPELLINGS = frozenset(n for k in INTERPRETED for n in (k, k.capitalize()))
 DEFINITION_KINDS = ("const", "func", "pred", "program")
 
+_set = object.__setattr__        # how the frozen records below fill their fields
 
-@dataclass(frozen=True)
+
+@record(frozen=True, uncompared=("line",))
 class Definition:
     """One line of a ``Definitions`` block.
 
@@ -49,25 +51,31 @@ class Definition:
     """
     kind: str
     name: str
-    params: tuple[str, ...] = ()
-    body: Term | Formula | Program | None = None
-    line: int = field(default=0, compare=False)
+    params: tuple[str, ...]
+    body: Term | Formula | Program | None
+    line: int                   # not compared
 
-    def __post_init__(self) -> None:
-        if self.kind not in DEFINITION_KINDS:
-            raise ValueError(f"unknown definition kind {self.kind!r}")
-        object.__setattr__(self, "params", tuple(self.params))
-        if self.kind == "func" and not self.params:     # Real f() = ... is a (defined) constant
-            object.__setattr__(self, "kind", "const")
+    def __init__(self, kind: str, name: str, params: tuple[str, ...] = (),
+                 body: Term | Formula | Program | None = None, line: int = 0) -> None:
+        if kind not in DEFINITION_KINDS:
+            raise ValueError(f"unknown definition kind {kind!r}")
+        params = tuple(params)
+        if kind == "func" and not params:     # Real f() = ... is a (defined) constant
+            kind = "const"
+        _set(self, "kind", kind)
+        _set(self, "name", name)
+        _set(self, "params", params)
+        _set(self, "body", body)
+        _set(self, "line", line)
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Definitions:
     """An ordered collection of definitions, looked up by name."""
-    items: tuple[Definition, ...] = ()
+    items: tuple[Definition, ...]
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "items", tuple(self.items))
+    def __init__(self, items: tuple[Definition, ...] = ()) -> None:
+        _set(self, "items", tuple(items))
 
     def __iter__(self) -> Iterator[Definition]:
         return iter(self.items)
@@ -98,15 +106,23 @@ class Definitions:
         return tuple(d.name for d in self.items)
 
 
-@dataclass(frozen=True)
+_NO_DEFINITIONS = Definitions()     # the default of Entry.shared and Archive.shared_definitions
+
+
+@record(frozen=True, uncompared=("line",))
 class TacticText:
     """A ``Tactic "name" ... End.`` block, kept verbatim (surrounding blanks stripped)."""
     name: str
     text: str
-    line: int = field(default=0, compare=False)     # line of the first character of ``text``
+    line: int                   # line of the first character of ``text`` (not compared)
+
+    def __init__(self, name: str, text: str, line: int = 0) -> None:
+        _set(self, "name", name)
+        _set(self, "text", text)
+        _set(self, "line", line)
 
 
-@dataclass(frozen=True)
+@record(frozen=True, uncompared=("line", "index"))
 class Entry:
     """One ``ArchiveEntry``/``Lemma``/``Theorem``/``Exercise``.
 
@@ -124,22 +140,32 @@ class Entry:
     definitions: Definitions
     program_variables: tuple[str, ...]
     problem: Formula
-    tactics: tuple[TacticText, ...] = ()
-    line: int = field(default=0, compare=False)
-    shared: Definitions = Definitions()
-    index: int = field(default=0, compare=False)     # position, like line: not content
-    error: str | None = None
+    tactics: tuple[TacticText, ...]
+    line: int                   # not compared
+    shared: Definitions
+    index: int                  # position, like line: not content (not compared)
+    error: str | None
 
-    def __post_init__(self) -> None:
-        if self.error is not None and not isinstance(self.error, str):
+    def __init__(self, kind: str, name: str, meta: tuple[tuple[str, str], ...],
+                 definitions: Definitions, program_variables: tuple[str, ...], problem: Formula,
+                 tactics: tuple[TacticText, ...] = (), line: int = 0,
+                 shared: Definitions = _NO_DEFINITIONS, index: int = 0,
+                 error: str | None = None) -> None:
+        if error is not None and not isinstance(error, str):
             raise TypeError("Entry.error must be a 'file:line:col: message' string or None")
-        object.__setattr__(self, "meta", tuple((k, v) for k, v in self.meta))
-        if not isinstance(self.definitions, Definitions):
-            object.__setattr__(self, "definitions", Definitions(tuple(self.definitions)))
-        if not isinstance(self.shared, Definitions):
-            object.__setattr__(self, "shared", Definitions(tuple(self.shared)))
-        object.__setattr__(self, "program_variables", tuple(self.program_variables))
-        object.__setattr__(self, "tactics", tuple(self.tactics))
+        _set(self, "kind", kind)
+        _set(self, "name", name)
+        _set(self, "meta", tuple((k, v) for k, v in meta))
+        _set(self, "definitions", definitions if isinstance(definitions, Definitions)
+             else Definitions(tuple(definitions)))
+        _set(self, "program_variables", tuple(program_variables))
+        _set(self, "problem", problem)
+        _set(self, "tactics", tuple(tactics))
+        _set(self, "line", line)
+        _set(self, "shared", shared if isinstance(shared, Definitions)
+             else Definitions(tuple(shared)))
+        _set(self, "index", index)
+        _set(self, "error", error)
 
     def get_meta(self, key: str, default: str | None = None) -> str | None:
         for k, v in self.meta:
@@ -167,14 +193,18 @@ class Entry:
         return expand(self.problem, self.all_definitions())
 
 
-@dataclass(frozen=True)
+@record(frozen=True, uncompared=("filename",))
 class Archive:
     entries: tuple[Entry, ...]
-    shared_definitions: Definitions = Definitions()
-    filename: str = field(default="<string>", compare=False)
+    shared_definitions: Definitions
+    filename: str               # not compared
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "entries", tuple(self.entries))
+    def __init__(self, entries: tuple[Entry, ...],
+                 shared_definitions: Definitions = _NO_DEFINITIONS,
+                 filename: str = "<string>") -> None:
+        _set(self, "entries", tuple(entries))
+        _set(self, "shared_definitions", shared_definitions)
+        _set(self, "filename", filename)
 
     def __iter__(self) -> Iterator[Entry]:
         return iter(self.entries)

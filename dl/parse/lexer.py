@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import bisect
 import re
-from dataclasses import dataclass
 
 from dl.parse.errors import ParseError
+from dl.records import record
 
 __all__ = ["Token", "Lexer", "TokenStream", "IDENT", "NUM", "STR", "QUOTE", "OP", "EOF", "ERR",
            "is_fatal"]
@@ -45,14 +45,23 @@ _BIDI = re.compile("[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
 _ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
 
 
-@dataclass(frozen=True, slots=True)
+@record(frozen=True)
 class Token:
+    __slots__ = ("kind", "value", "offset", "end", "line", "col")
     kind: str
     value: str          # identifier / canonical operator / number text / string contents / error
     offset: int         # character offset of the first character
     end: int            # offset just after the last character
     line: int
     col: int
+
+    def __init__(self, kind: str, value: str, offset: int, end: int, line: int, col: int) -> None:
+        _set(self, "kind", kind)
+        _set(self, "value", value)
+        _set(self, "offset", offset)
+        _set(self, "end", end)
+        _set(self, "line", line)
+        _set(self, "col", col)
 
     def describe(self) -> str:
         if self.kind == EOF:
@@ -62,6 +71,9 @@ class Token:
         if self.kind == QUOTE:
             return "quoted argument {`" + _short(self.value) + "`}"
         return f"'{self.value}'"
+
+
+_set = object.__setattr__        # how a frozen Token fills its fields
 
 
 def _short(text: str, n: int = 40) -> str:

@@ -20,23 +20,29 @@ user's rights, as ``pytest`` runs a project's tests.
 """
 from __future__ import annotations
 
-import ast
 import importlib.util
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+
+from dl.records import record
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent          # .../dl
 CHECKOUT_ROOT = PACKAGE_DIR.parent                              # the repository, in a checkout
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Place:
     """A pair of folders a model name can be looked up in."""
     kind: str          # "project" | "bundled"
     models: Path
     proofs: Path
+
+    def __init__(self, kind: str, models: Path, proofs: Path) -> None:
+        _set = object.__setattr__       # frozen
+        _set(self, "kind", kind)
+        _set(self, "models", models)
+        _set(self, "proofs", proofs)
 
 
 def bundled_place() -> Place:
@@ -128,6 +134,7 @@ def script_dependencies(script: Path) -> set[Path]:
     arguments names a script beside this one, e.g. ``Path(__file__).with_name("intermediate.py")``)
     and ``import proofs.X`` / ``from proofs(.X) import ...``.  A ``load_proof_module`` call with
     no such constant gives :data:`ANY` (conservative: every script of the folder)."""
+    import ast                  # only --changed reads scripts: not at every start
     try:
         tree = ast.parse(script.read_text(encoding="utf-8"), str(script))
     except (OSError, SyntaxError, ValueError):
@@ -179,6 +186,7 @@ def scripts_affected(changed: set[Path], proofs_dir: Path) -> set[Path]:
 
 
 def _called_name(func: ast.expr) -> str:
+    import ast
     if isinstance(func, ast.Name):
         return func.id
     if isinstance(func, ast.Attribute):

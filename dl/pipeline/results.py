@@ -6,26 +6,40 @@ looks an entry up by it.
 """
 from __future__ import annotations
 
-import hashlib
-from dataclasses import dataclass, field
-
+from dl.digest import sha256
+from dl.records import record
 from dl.tactics.core import Obligation, ProofSession
 
 SCHEMA_VERSION = 1       # of the --json report (dl/report/schema/report-v1.json)
 
 
-@dataclass
+@record
 class EntryResult:
     name: str
     status: str                      # proved | open | refuted | error
     seconds: float
     message: str
-    obligations: list[Obligation] = field(default_factory=list)
-    method: str = "auto"
-    session: ProofSession | None = None
-    input_error: bool = False        # the entry itself is malformed (exit code 2)
-    index: int = -1                  # 0-based position of the entry in its file
-    problem: str = ""                # the expanded Problem, printed as .kyx text ("" if none)
+    obligations: list[Obligation]
+    method: str
+    session: ProofSession | None
+    input_error: bool                # the entry itself is malformed (exit code 2)
+    index: int                       # 0-based position of the entry in its file
+    problem: str                     # the expanded Problem, printed as .kyx text ("" if none)
+
+    def __init__(self, name: str, status: str, seconds: float, message: str,
+                 obligations: list[Obligation] | None = None, method: str = "auto",
+                 session: ProofSession | None = None, input_error: bool = False,
+                 index: int = -1, problem: str = "") -> None:
+        self.name = name
+        self.status = status
+        self.seconds = seconds
+        self.message = message
+        self.obligations = [] if obligations is None else obligations
+        self.method = method
+        self.session = session
+        self.input_error = input_error
+        self.index = index
+        self.problem = problem
 
     def _repr_html_(self) -> str:  # Jupyter display
         from dl.report.explain import result_html
@@ -50,14 +64,19 @@ class EntryResult:
 
 
 def problem_digest(text: str) -> str:
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return sha256(text.encode("utf-8")).hexdigest()
 
 
-@dataclass
+@record
 class FileResult:
     file: str
     entries: list[EntryResult]
-    error: str = ""                  # the file as a whole cannot be read: file:line:col: message
+    error: str                       # the file as a whole cannot be read: file:line:col: message
+
+    def __init__(self, file: str, entries: list[EntryResult], error: str = "") -> None:
+        self.file = file
+        self.entries = entries
+        self.error = error
 
     @property
     def status(self) -> str:

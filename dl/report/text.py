@@ -1,8 +1,6 @@
 """Plain-text and JSON renderings of verification results (they only read results)."""
 from __future__ import annotations
 
-import json
-
 from dl.pipeline.results import SCHEMA_VERSION, FileResult
 
 MARK = {"proved": "proved ", "open": "OPEN   ", "refuted": "REFUTED", "error": "ERROR  "}
@@ -69,6 +67,7 @@ def to_json_doc(results: list[FileResult], several: bool = True, plan: dict | No
 
 
 def to_json(results: list[FileResult], several: bool, plan: dict | None = None) -> str:
+    import json                         # only a --json run needs it: not at every start
     return json.dumps(to_json_doc(results, several, plan), indent=2)
 
 
@@ -77,6 +76,7 @@ SCHEMA_FILE = f"report-v{SCHEMA_VERSION}.json"
 
 def report_schema() -> dict:
     """The JSON Schema of the --json report, shipped in the package (``dl/report/schema/``)."""
+    import json
     from importlib import resources
     return json.loads(resources.files("dl.report").joinpath("schema", SCHEMA_FILE)
                       .read_text(encoding="utf-8"))

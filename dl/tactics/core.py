@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 
 from dl.arith import z3bridge
 from dl.kernel import ArithmeticNotProved, Provable, RuleError, Sequent, arithmetic_obligation
+from dl.records import record
 from dl.syntax import Formula
 
 
@@ -25,15 +25,24 @@ class TacticFailed(Exception):
     :meth:`ProofSession.attempt`."""
 
 
-@dataclass
+@record
 class Obligation:
     """One arithmetic question of a proof and what became of it."""
     label: str
     status: str                       # proved | open | refuted
     seconds: float
-    reason: str = ""
-    counterexample: dict[str, str] = field(default_factory=dict)
-    formula: str = ""
+    reason: str
+    counterexample: dict[str, str]
+    formula: str
+
+    def __init__(self, label: str, status: str, seconds: float, reason: str = "",
+                 counterexample: dict[str, str] | None = None, formula: str = "") -> None:
+        self.label = label
+        self.status = status
+        self.seconds = seconds
+        self.reason = reason
+        self.counterexample = {} if counterexample is None else counterexample
+        self.formula = formula
 
     def as_json(self) -> dict:
         out = {"label": self.label, "status": self.status, "reason": self.reason,
@@ -43,7 +52,7 @@ class Obligation:
         return out
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class RuleApplication:
     """One kernel rule applied during a session, for explanations: where (label), what, on
     which goal, and which premises it left."""
@@ -54,11 +63,25 @@ class RuleApplication:
     goal: Sequent
     premises: tuple[Sequent, ...]
 
+    def __init__(self, label: str, rule: str, args: tuple, detail: str, goal: Sequent,
+                 premises: tuple[Sequent, ...]) -> None:
+        _set = object.__setattr__       # frozen
+        _set(self, "label", label)
+        _set(self, "rule", rule)
+        _set(self, "args", args)
+        _set(self, "detail", detail)
+        _set(self, "goal", goal)
+        _set(self, "premises", premises)
 
-@dataclass
+
+@record
 class OpenGoal:
     label: str
     reason: str
+
+    def __init__(self, label: str, reason: str) -> None:
+        self.label = label
+        self.reason = reason
 
 
 class ProofSession:
