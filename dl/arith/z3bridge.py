@@ -519,6 +519,12 @@ class _FreshSolvers:
     works on the current question (ctypes releases the GIL during both); the same thread
     deletes the contexts that were used.
 
+    The first question of a process gets its solver made on the spot, and the helper starts
+    with the second: the asker would wait for the first one anyway, and a one-question run
+    (``dl verify`` of a trivial file) would pay for a spare context it never uses (≈ 5 ms of
+    CPU, and the thread).  From the second question on, the next solver is made ahead as
+    before, so a run of many questions waits only once for a context being made.
+
     Every solver is made by :func:`_fresh_solver` and used for one question only, so answers
     do not depend on this (``tests/test_oracle_budget.py`` compares with solvers made on the
     spot).  Before a fork (``--jobs``) the helper is made to finish what it is doing, so a
@@ -534,6 +540,13 @@ class _FreshSolvers:
         self._used: list[_Prepared] = []          # contexts to delete
         self._busy = threading.Lock()             # held while the helper is inside z3
         self._thread: threading.Thread | None = None
+        self._starting = threading.Lock()         # two first askers start one helper
+        self._first_taken = False                 # the first solver, made on the spot, is out
+
+    def _start(self) -> None:
+        thread = threading.Thread(target=self._run, name="z3-solvers", daemon=True)
+        thread.start()
+        self._thread = thread
 
     def _run(self) -> None:
         while True:
@@ -558,10 +571,15 @@ class _FreshSolvers:
     def take(self) -> _Prepared:
         if not self.enabled:
             return _fresh_solver()
+        if self._thread is None:
+            with self._starting:
+                first = not self._first_taken
+                self._first_taken = True
+                if not first and self._thread is None:
+                    self._start()
+            if first:                    # a second question may never come: nothing ahead
+                return _fresh_solver()
         with self._cv:
-            if self._thread is None:
-                self._thread = threading.Thread(target=self._run, name="z3-solvers", daemon=True)
-                self._thread.start()
             while self._slot is None:
                 self._cv.wait()
             made, self._slot = self._slot, None
