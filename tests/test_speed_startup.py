@@ -4,7 +4,8 @@
 sympy (Darboux and solution search), numpy/matplotlib (simulation, plots), the report modules
 beyond the text report (explain, outline, render, latex), the Bellerophon interpreter (only
 entries with a tactic), simulation, the chain generator, the archive writer, the proof cache
-(with ``--no-cache``), XML (the JUnit writer), process pools and ``subprocess``.
+(with ``--no-cache``), XML (the JUnit writer), process pools and ``subprocess``, and
+``dataclasses``, ``hashlib``, ``json`` and ``ast``.
 ``dl --help`` must not import z3, the kernel, the parser or dataclasses.  Each costs
 start-up time on every run of the CLI (and in every CLI subprocess of the test suite); the
 figures are in ``bench/speed.py startup``.
@@ -25,13 +26,15 @@ End.
 """
 
 PROBE = """
-import io, json, sys, contextlib
+import io, sys, contextlib
 sys.path.insert(0, sys.argv[1])
 import cli
 out = io.StringIO()
 with contextlib.redirect_stdout(out):
     code = cli.main(sys.argv[2:])
-print(json.dumps({"code": code, "out": out.getvalue(), "modules": sorted(sys.modules)}))
+modules = sorted(sys.modules)       # before the probe's own json
+import json
+print(json.dumps({"code": code, "out": out.getvalue(), "modules": modules}))
 """
 
 # never imported by `dl verify -q --no-cache` of the trivial file (a module or its package)
@@ -43,6 +46,9 @@ NOT_FOR_VERIFY = [
     "dl.sim", "dl.chain.proof", "dl.chain.model", "dl.export", "dl.parse.writer",
     "dl.arith.cache", "dl.arith.poly",
     "xml", "multiprocessing", "concurrent", "subprocess", "urllib.request", "email", "http",
+    # the records are written by hand (dl/records.py), SHA-256 comes from dl/digest.py, json
+    # only for --json, ast only for --changed
+    "dataclasses", "inspect", "hashlib", "_hashlib", "json", "ast",
 ]
 NOT_FOR_HELP = ["z3", "dl.syntax", "dl.kernel", "dl.parse", "dl.verify", "dl.gate", "dataclasses",
                 "sympy", "numpy", "dl.report"]
