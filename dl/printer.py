@@ -125,8 +125,13 @@ def _left_chain(t: Term, classes: tuple, prec: int) -> str:
         rights.append((_TERM_OPS[type(t)], t.right))
         t = t.left
     out = [_tsub(t, prec)]
-    for op, r in reversed(rights):
-        out.append(op + _tsub(r, prec + 1))
+    rights.reverse()
+    for i, (op, r) in enumerate(rights):
+        if op == "/" and isinstance(r, Neg) and i + 1 < len(rights) and rights[i + 1][0] == "/":
+            # KeYmaera X reads a/-b/c as a/(-(b/c)); the reader refuses it: write a/(-b)/c
+            out.append(op + _tparen(r))
+        else:
+            out.append(op + _tsub(r, prec + 1))
     return "".join(out)
 
 

@@ -220,7 +220,14 @@ class ExprParser:
         left = self.unary()
         while self.at("*") or self.at("/"):
             op = self.advance()
+            minus = self.peek() if op.value == "/" and self.at("-") else None
             right = self.unary()
+            if minus is not None and self.at("/"):
+                # KeYmaera X lets a minus after '/' take the rest of the product: it reads
+                # x/-y/z as x/(-(y/z)), not (x/(-y))/z (DLParser.mulDiv; found by the red team:
+                # 8/-2/2 = -2 was proved here, false as KeYmaera X reads it)
+                raise self.error(minus, "KeYmaera X reads a/-b/c as a/(-(b/c)): add "
+                                        "parentheses, (a/-b)/c or a/(-b)/c or a/-(b/c)")
             left = Times(left, right) if op.value == "*" else Divide(left, right)
         return left
 

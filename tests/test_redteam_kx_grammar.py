@@ -1,0 +1,98 @@
+"""Red team, the reader against KeYmaera X's grammar: a text must not mean one thing here and
+another in KeYmaera X, or a user cross-checking the archive there checks another problem.
+
+HOLE (fixed): a negated divisor followed by another division.  KeYmaera X's parser
+(``DLParser.mulDiv``; its own test ``PairParserTests``: ``("x/-y/z", "x/(-(y/z))")``, marked
+"subtle") lets the unary minus after ``/`` take the rest of the product: ``x/-y/z`` is
+``x/(-(y/z))``.  Here it was ``(x/(-y))/z``, so ``8/-2/2 = -2`` was proved, and KeYmaera X reads
+it as ``8/(-(2/2)) = -2``, i.e. ``-8 = -2``: false.  Neither reading is the obvious one, so the
+text is refused (an error at the minus, asking for parentheses), and the printer, which wrote
+``Divide(Divide(a, Neg(b)), c)`` as ``a/-b/c``, writes ``a/(-b)/c``, which both read alike.
+``x/-y*z`` (KeYmaera X: ``(x/(-y))*z``) and ``x*-y/z`` (KeYmaera X: ``x*(-(y/z))``, the same
+value) mean the same in both and still read.
+"""
+import random
+
+import pytest
+
+from dl.parse.errors import ParseError
+from dl.parse.parser import parse_term
+from dl.printer import pretty_term
+from dl.syntax import Divide, Neg, Number, Times, Var
+from dl.verify import verify_file
+
+
+def _verify(tmp_path, problem: str):
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; Real y; Real z; End.\n'
+                    f"Problem\n  {problem}\nEnd.\nEnd.\n")
+    (e,) = verify_file(path, timeout=5).entries
+    return e
+
+
+@pytest.mark.parametrize("problem, col", [
+    ("8/-2/2 = -2", 5),                          # KeYmaera X: 8/(-(2/2)) = -8
+    ("y = 1 & z = 2 -> 1/-y/z = -1/2", 22),      # KeYmaera X: 1/(-(1/2)) = -2
+    ("8 / - 2 / 2 = -2", 7),                     # blanks change nothing in KeYmaera X
+    ("8/--2/2 = 2", 5),                          # KeYmaera X: 8/(-(-2/2)) = 8
+    ("8/-2/2*2 = -4", 5),                        # KeYmaera X: 8/(-(2/2*2)) = -4 ... by luck
+    ("2*8/-2^2/2 = -2", 7),                      # KeYmaera X: 16/(-(4/2)) = -8
+    ("x = 1 -> x/-(1)/2 = -1/2", 14),            # -(1) is a negation in KeYmaera X too
+])
+def test_a_negated_divisor_before_another_division_is_refused(tmp_path, problem, col):
+    e = _verify(tmp_path, problem)
+    assert e.status == "error" and e.input_error, (e.status, e.message)
+    assert f"t.kyx:4:{col}:" in e.message and "parentheses" in e.message, e.message
+
+
+@pytest.mark.parametrize("problem", [
+    "8/(-2)/2 = -2",        # (-2) is one number in KeYmaera X (negNumberLiteral)
+    "8/(-(2))/2 = -2",
+    "(8/-2)/2 = -2",
+    "8/-(2/2) = -8",        # KeYmaera X's reading, written out
+    "8/-2*2 = -8",          # KeYmaera X: (8/(-2))*2
+    "8*-2/2 = -8",          # KeYmaera X: 8*(-(2/2)), the same value
+    "8/-2 = -4",
+    "-8/2/2 = -2",          # KeYmaera X: -((8/2)/2)
+])
+def test_forms_that_mean_the_same_in_both_still_read(tmp_path, problem):
+    e = _verify(tmp_path, problem)
+    assert e.status == "proved", (e.status, e.message)
+
+
+a, b, c, d = Var("a"), Var("b"), Var("c"), Var("d")
+
+
+@pytest.mark.parametrize("tree", [
+    Divide(Divide(a, Neg(b)), c),
+    Divide(Divide(a, Neg(Neg(b))), c),
+    Times(Divide(Divide(a, Neg(b)), c), d),
+    Divide(Divide(Divide(a, Neg(b)), Neg(c)), d),
+    Divide(Divide(a, Neg(Number(5))), c),
+])
+def test_the_printer_writes_what_both_readers_read_alike(tree):
+    text = pretty_term(tree)
+    assert parse_term(text) == tree, text       # would be a ParseError for "a/-b/c"
+
+
+def test_printed_products_always_read_back():
+    # random products and quotients of signed factors: every printed text reads back as the
+    # same tree (the reader refuses exactly the texts KeYmaera X reads otherwise)
+    rng = random.Random(7)
+    leaves = [a, b, c, Number(2), Number(-3)]
+
+    def gen(depth):
+        if depth == 0 or rng.random() < 0.3:
+            t = rng.choice(leaves)
+        else:
+            t = rng.choice([Times, Divide])(gen(depth - 1), gen(depth - 1))
+        return Neg(t) if rng.random() < 0.3 else t
+
+    for _ in range(400):
+        t = gen(4)
+        text = pretty_term(t)
+        try:
+            back = parse_term(text)
+        except ParseError as e:
+            raise AssertionError(f"{text}: {e}") from None
+        assert back == t, text
