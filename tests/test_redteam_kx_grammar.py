@@ -96,3 +96,32 @@ def test_printed_products_always_read_back():
         except ParseError as e:
             raise AssertionError(f"{text}: {e}") from None
         assert back == t, text
+
+
+# ── blanks: KeYmaera X's are space, tab, newline and carriage return, nothing else ──
+# HOLE (fixed): the lexer skipped every character Python's \s matches.  U+1680 OGHAM SPACE
+# MARK is such a "space" whose glyph is a visible horizontal line (Unicode: "usually visible"),
+# so "<U+1680>2 > 1" was proved while an editor shows a dash before the 2 ("-2 > 1", false);
+# KeYmaera X refuses the character.  The others (no-break and typographic spaces, U+3000, ...)
+# are refused with it: none is a blank in KeYmaera X, and none is in any archive here.
+ODD_BLANKS = ["\u1680", "\u00a0", "\u2002", "\u2009", "\u200a", "\u202f", "\u205f", "\u3000",
+              "\x1f", "\x0b", "\x0c", "\x85", "\u2028"]
+
+
+@pytest.mark.parametrize("blank", ODD_BLANKS, ids=[f"U+{ord(c):04X}" for c in ODD_BLANKS])
+def test_only_keymaera_x_blanks_separate_tokens(tmp_path, blank):
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; End.\n'
+                    f"Problem\n  {blank}2 > 1\nEnd.\nEnd.\n", encoding="utf-8")
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "error" and e.input_error, (e.status, e.message)
+    assert f"t.kyx:4:3: the character U+{ord(blank):04X}" in e.message, e.message
+
+
+def test_the_four_blanks_and_comments_still_separate_tokens(tmp_path):
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a"\r\nProgramVariables\tReal x; End.\n'
+                    "Problem /* \u3000 \u1680 in a comment */ x > 1 // \u00a0 also\n"
+                    " ->\tx > 0\r\nEnd.\nEnd.\n", encoding="utf-8")
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "proved", (e.status, e.message)

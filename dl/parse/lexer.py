@@ -35,7 +35,11 @@ _OP = re.compile("|".join(re.escape(o) for o in _OPS))
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"[0-9]+(?:\.[0-9]+)?")
 _STRING = re.compile(r'"((?:[^"\\]|\\"|\\(?!"))*)"')
-_BLANK = re.compile(r"(?:\s+|//[^\n]*)*")
+# KeYmaera X's blanks are exactly these four (DLParser.DLWhitespace).  Python's \s also matches
+# characters an editor shows as something else: U+1680 OGHAM SPACE MARK is drawn as a dash, so
+# "<U+1680>2 > 1" was proved while the file showed "-2 > 1" (found by the red team); any other
+# "space" is an error at its position, as in KeYmaera X.
+_BLANK = re.compile(r"(?:[ \t\n\r]+|//[^\n]*)*")
 # A // comment runs to the next \n.  Editors (and Python's splitlines) also break lines at
 # these: text after one would look like the next line of the formula but be read as comment
 # (found by the red team: "x>=0 -> x>=0 // c<U+2028>& x>5" was proved), so it is refused.
@@ -158,6 +162,10 @@ class Lexer:
                 if text.startswith(kw, i) and not (i + len(kw) < n and text[i + len(kw)].isalnum()):
                     return self._tok(OP, kw, i, i + len(kw))
             return self._tok(ERR, "unknown token '\\': expected \\forall or \\exists", i, i + 1)
+        if ch.isspace():
+            return self._tok(ERR, f"the character U+{ord(ch):04X} is not a blank in KeYmaera X "
+                                  f"(only space, tab, newline and carriage return are); an editor "
+                                  f"may show it as something else: remove it", i, i + 1)
         if ch in UNICODE:
             return self._tok(OP, UNICODE[ch], i, i + 1)
         m = _OP.match(text, i)
