@@ -227,7 +227,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def cmd_verify(args) -> int:
     from dl import gate
-    from dl.report.text import render_file, summary, to_json
+    from dl.report.text import render_file, shown, summary, to_json
     from dl.verify import all_models, looked_for, resolve_target
 
     targets = list(args.targets)
@@ -278,7 +278,8 @@ def cmd_verify(args) -> int:
 
     def on_entry(i, n, item):
         if not args.quiet and not to_stdout:
-            print(f"[{i + 1}/{n}] {item.model} #{item.position}: {item.entry}", file=sys.stderr,
+            print(f"[{i + 1}/{n}] {shown(item.model)} #{item.position}: {shown(item.entry)}",
+                  file=sys.stderr,
                   flush=True)
 
     cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())

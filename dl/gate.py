@@ -178,15 +178,25 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
 def _case_name(r: FileResult, e: EntryResult) -> str:
     """The JUnit test-case name: the entry's name, with its position when the name is not
     unique in its file (two test cases must never look like one)."""
+    from dl.report.text import shown
     same = sum(1 for o in r.entries if o.name == e.name)
-    return e.name if same == 1 else f"{e.name} [#{e.index}]"
+    return shown(e.name) if same == 1 else f"{shown(e.name)} [#{e.index}]"
 
 
 def junit(results: list[FileResult]) -> str:
     """JUnit XML: one testsuite per file, one testcase per entry (properties: its position in
     the file and the SHA-256 of the problem it is about); obligations in the failure."""
     # imported here: xml.sax.saxutils pulls in urllib.request, most of a start-up's imports
-    from xml.sax.saxutils import escape, quoteattr
+    from xml.sax.saxutils import escape as _escape, quoteattr as _quoteattr
+    from dl.report.text import shown
+
+    # names and messages come from the file: an unprintable character (ESC, ...) is not even
+    # allowed in XML 1.0, and a report a CI tool cannot read must not pass for a green one
+    def escape(text: str) -> str:
+        return _escape("\n".join(shown(line) for line in text.split("\n")))
+
+    def quoteattr(text: str) -> str:
+        return _quoteattr(shown(text))
     lines = ['<?xml version="1.0" encoding="UTF-8"?>']
     total = sum(len(r.entries) or 1 for r in results)
     failures = sum(1 for r in results for e in r.entries if e.status in ("open", "refuted"))

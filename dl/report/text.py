@@ -8,21 +8,32 @@ from dl.pipeline.results import SCHEMA_VERSION, FileResult
 MARK = {"proved": "proved ", "open": "OPEN   ", "refuted": "REFUTED", "error": "ERROR  "}
 
 
+def shown(text: str) -> str:
+    """``text`` (a name, label or message, which may come from the file) on one line with its
+    unprintable characters escaped: an entry named "x<newline>  => PROVED ..." followed by an
+    ANSI escape that hides the rest of the output made a false entry look proved on a
+    terminal (found by the red team)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] if c not in "'\"" else c
+                   for c in text)
+
+
 def render_file(result: FileResult, outline: bool = True) -> str:
-    lines = [result.file]
+    lines = [shown(result.file)]
     if result.error:
-        lines.append(f"  error: {result.error}")
+        lines.append(f"  error: {shown(result.error)}")
         return "\n".join(lines)
     for e in result.entries:
         label = f"#{e.index} " if e.index >= 0 else ""
-        lines.append(f"  {label}{e.name}  [{e.method}]")
+        lines.append(f"  {label}{shown(e.name)}  [{shown(e.method)}]")
         if outline:
             for o in e.obligations:
                 cached = "  (cached)" if o.reason == "proof cache" else ""
                 lines.append(f"    {MARK.get(o.status, o.status):8} {o.seconds:7.3f}s  "
-                             f"{o.label or 'arithmetic'}{cached}")
+                             f"{shown(o.label or 'arithmetic')}{cached}")
                 if o.status != "proved" and o.reason:
-                    lines.append(f"{'':22}{o.reason}")
+                    lines.append(f"{'':22}{shown(o.reason)}")
         z3s = e.z3_seconds
         share = f", z3 {z3s:.2f} s ({100 * z3s / e.seconds:.0f}%)" if e.seconds > 0 else ""
         n_ok = sum(o.status == "proved" for o in e.obligations)
@@ -33,7 +44,7 @@ def render_file(result: FileResult, outline: bool = True) -> str:
             lines.append(f"  => {e.status.upper()}: {n_ok}/{len(e.obligations)} obligations "
                          f"proved in {e.seconds:.2f} s{share}")
         if e.status != "proved" and e.message:
-            lines.append(f"     {e.message}")
+            lines.append(f"     {shown(e.message)}")
         if e.problem_sha256:
             # which statement the verdict is about: the SHA-256 of the expanded Problem as
             # printed in the JSON report's "problem"
