@@ -12,6 +12,7 @@ text is refused (an error at the minus, asking for parentheses), and the printer
 value) mean the same in both and still read.
 """
 import random
+from fractions import Fraction
 
 import pytest
 
@@ -125,3 +126,166 @@ def test_the_four_blanks_and_comments_still_separate_tokens(tmp_path):
                     " ->\tx > 0\r\nEnd.\nEnd.\n", encoding="utf-8")
     (e,) = verify_file(path, timeout=5).entries
     assert e.status == "proved", (e.status, e.message)
+
+
+# ── random products, quotients and signs: read here and as KeYmaera X reads them ──
+# An independent reading of KeYmaera X's term grammar (DLParser: term, summand, mulDiv,
+# multiplicand, signed; written from its rules, not its code): a unary minus before a
+# summand negates the whole summand, one after '*' or '/' negates the rest of the product
+# as mulDiv says, '^' is right-associative and takes a signed operand.  Every random text the
+# reader here accepts must have the same value in both readings, and so must every text the
+# printer writes.
+
+def _kx_tree(tokens):
+    pos = [0]
+
+    def peek():
+        return tokens[pos[0]] if pos[0] < len(tokens) else None
+
+    def take():
+        pos[0] += 1
+        return tokens[pos[0] - 1]
+
+    def signed(p):
+        if peek() == "-":
+            take()
+            return ("R", ("neg", signed(p)[1]))
+        return ("L", p())
+
+    def base():
+        t = take()
+        if t == "(":
+            inner = term()
+            assert take() == ")"
+            return inner
+        return ("num", Fraction(t)) if t[0].isdigit() else ("var", t)
+
+    def multiplicand():
+        parts = [base()]
+        while peek() == "^":
+            take()
+            parts.append(signed(multiplicand)[1])
+        out = parts[-1]
+        for p in reversed(parts[:-1]):
+            out = ("^", p, out)
+        return out
+
+    def muldiv(left, rest):
+        if not rest:
+            return left
+        (op, (side, t)), r = rest[0], rest[1:]
+        if side == "R" and t[0] == "neg":
+            if op == "*":
+                return ("*", left, ("neg", muldiv(t[1], r)))
+            if not r:
+                return ("/", left, t)
+            if r[0][0] == "*":
+                return muldiv(("/", left, t), r)
+            return ("/", left, ("neg", muldiv(t[1], r)))
+        return muldiv((op, left, t), r)
+
+    def summand():
+        left, rest = multiplicand(), []
+        while peek() in ("*", "/"):
+            rest.append((take(), signed(multiplicand)))
+        return muldiv(left, rest)
+
+    def term():
+        left = signed(summand)[1]
+        while peek() in ("+", "-"):
+            op = take()
+            left = (op, left, signed(summand)[1])
+        return left
+
+    out = term()
+    assert pos[0] == len(tokens), tokens
+    return out
+
+
+def _kx_value(tree, env):
+    kind = tree[0]
+    if kind == "num":
+        return tree[1]
+    if kind == "var":
+        return env[tree[1]]
+    if kind == "neg":
+        return -_kx_value(tree[1], env)
+    a, b = _kx_value(tree[1], env), _kx_value(tree[2], env)
+    if kind == "+":
+        return a + b
+    if kind == "-":
+        return a - b
+    if kind == "*":
+        return a * b
+    if kind == "/":
+        return a / b                    # ZeroDivisionError: the sample is skipped
+    assert b.denominator == 1 and b >= 0
+    return a ** int(b)
+
+
+def _tokens(text: str):
+    from dl.parse.lexer import EOF, Lexer
+    lexer, i, out = Lexer(text), 0, []
+    while (t := lexer.next_token(i)).kind != EOF:
+        out.append(t.value)
+        i = t.end
+    return out
+
+
+def _random_term(rng, depth=3):
+    def base(d):
+        r = rng.random()
+        if d > 0 and r < 0.25:
+            return ["("] + term(d - 1) + [")"]
+        if r < 0.35:
+            return ["(", "-", rng.choice("123"), ")"]
+        return [rng.choice(["x", "y", "z", "1", "2", "3"])]
+
+    def factor(d):
+        out = base(d)
+        while rng.random() < 0.2:
+            out += ["^", rng.choice("012")]
+        return out
+
+    def signs():
+        return ["-"] * rng.choice([0, 0, 0, 1, 1, 2])
+
+    def summand(d):
+        out = signs() + factor(d)
+        for _ in range(rng.choice([0, 1, 2, 3])):
+            out += [rng.choice("*/")] + signs() + factor(d)
+        return out
+
+    def term(d):
+        out = summand(d)
+        for _ in range(rng.choice([0, 0, 1, 2])):
+            out += [rng.choice("+-")] + summand(d)
+        return out
+
+    return term(depth)
+
+
+def test_random_terms_mean_here_what_they_mean_in_keymaera_x():
+    from dl.arith.exact import NotEvaluable, eval_term
+    rng = random.Random(11)
+    read = refused = 0
+    for _ in range(2000):
+        text = " ".join(_random_term(rng))
+        try:
+            ours = parse_term(text)
+        except ParseError:
+            refused += 1
+            continue
+        read += 1
+        printed = pretty_term(ours)
+        for env in ({"x": Fraction(3), "y": Fraction(-2), "z": Fraction(5, 7)},
+                    {"x": Fraction(-1, 2), "y": Fraction(7), "z": Fraction(-3)}):
+            try:
+                want = _kx_value(_kx_tree(text.split()), env)
+                got = eval_term(ours, env)
+            except (ZeroDivisionError, NotEvaluable):
+                continue
+            assert got == want, f"{text}: here {ours} = {got}, KeYmaera X reads {want}"
+            # what the printer writes means the same in KeYmaera X
+            assert _kx_value(_kx_tree(_tokens(printed)), env) == want, (text, printed)
+    assert read > 1000 and refused > 50, (read, refused)     # both kinds were exercised
