@@ -56,3 +56,15 @@ def test_the_junit_report_stays_readable_xml(tmp_path, capsys):
     root = ET.parse(tmp_path / "j.xml").getroot()        # ESC is not allowed in XML 1.0
     (case,) = root.iter("testcase")
     assert case.find("failure") is not None and "\x1b" not in case.get("name")
+
+
+def test_the_explanation_title_is_one_line(tmp_path):
+    path = tmp_path / "n.kyx"
+    path.write_text(f'ArchiveEntry "{FAKE}"\nProgramVariables Real x; End.\n'
+                    "Problem x > 0 -> x > 1 End.\nEnd.\n", encoding="utf-8")
+    assert cli.main(["explain", str(path), "--format", "md", "-o", str(tmp_path / "n.md")]) == 1
+    text = (tmp_path / "n.md").read_text(encoding="utf-8")
+    assert "\x1b" not in text
+    title, *rest = text.splitlines()
+    assert title.startswith("# fake") and "obligations proved" in title, title   # one line
+    assert not any("PROVED" in line or line.startswith("1 entry") for line in rest), text[:300]

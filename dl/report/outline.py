@@ -745,7 +745,8 @@ def build_document(result, entry=None, overview: str | None = None) -> Doc:
         blocks.append(Sec("All arithmetic obligations", "", 1,
                           [Table(["status", "z3 time", "obligation"], rows)], anchor="obligations"))
     schemas = schemas if session is not None else {}
-    title = result.name
+    from dl.report.text import shown
+    title = shown(result.name)          # one line, unprintable characters escaped (a name is file text)
     return Doc(title, status, summary, blocks, schemas, ab)
 
 
