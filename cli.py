@@ -332,9 +332,10 @@ def version_text() -> str:
 
 def exit_code(results) -> int:
     if any(r.error or any(e.input_error for e in r.entries) for r in results):
+        from dl.report.text import shown
         for r in results:
             if r.error:
-                print(r.error, file=sys.stderr)
+                print(shown(r.error), file=sys.stderr)
         return EXIT_USAGE
     if all(e.status == "proved" for r in results for e in r.entries):
         return EXIT_PROVED

@@ -68,3 +68,11 @@ def test_the_explanation_title_is_one_line(tmp_path):
     title, *rest = text.splitlines()
     assert title.startswith("# fake") and "obligations proved" in title, title   # one line
     assert not any("PROVED" in line or line.startswith("1 entry") for line in rest), text[:300]
+
+
+def test_a_file_error_on_stderr_is_escaped_too(tmp_path, capsys):
+    path = tmp_path / "e.kyx"
+    path.write_text('"\x1b[8m" ArchiveEntry "a" Problem true End. End.\n', encoding="utf-8")
+    assert cli.main(["verify", str(path), "--no-cache", "-q"]) == 2
+    out = capsys.readouterr()
+    assert "\x1b" not in out.out + out.err and "\\x1b[8m" in out.err, out.err
