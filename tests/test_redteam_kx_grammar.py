@@ -289,3 +289,28 @@ def test_random_terms_mean_here_what_they_mean_in_keymaera_x():
             # what the printer writes means the same in KeYmaera X
             assert _kx_value(_kx_tree(_tokens(printed)), env) == want, (text, printed)
     assert read > 1000 and refused > 50, (read, refused)     # both kinds were exercised
+
+
+# ── bidirectional controls in strings ──
+# HOLE (fixed): comments refused them, strings did not.  A right-to-left override in a meta
+# string shows the rest of its line reversed: 'Description "<U+202E>". Problem 2 - 1 > 0 ...'
+# is read as written but shown with the Problem's characters in another order (Trojan Source).
+@pytest.mark.parametrize("bidi", ["\u202e", "\u2066", "\u200f"])
+def test_a_bidirectional_control_in_a_string_is_refused(tmp_path, bidi):
+    path = tmp_path / "t.kyx"
+    path.write_text(f'ArchiveEntry "a"\nProgramVariables Real x; End.\n'
+                    f'Description "d{bidi}". Problem 5 - 1 > 3 End.\nEnd.\n', encoding="utf-8")
+    res = verify_file(path, timeout=5)
+    messages = [res.error] + [e.message for e in res.entries]
+    assert all(e.status == "error" for e in res.entries), messages
+    assert any(f"t.kyx:3:15: a string holds the bidirectional control U+{ord(bidi):04X}" in m
+               for m in messages), messages
+
+
+def test_a_bidirectional_control_in_an_entry_name_is_refused(tmp_path):
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a\u202e" Problem 5 - 1 > 3 End.\nEnd.\n', encoding="utf-8")
+    res = verify_file(path, timeout=5)
+    assert not any(e.status == "proved" for e in res.entries)
+    assert "t.kyx:1:16: a string holds the bidirectional control U+202E" in \
+        (res.error or " ".join(e.message for e in res.entries))

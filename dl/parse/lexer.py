@@ -119,6 +119,14 @@ class Lexer:
                 return self._tok(ERR, "unterminated comment /* ... */ (no closing */)", i, n)
             i = j + 2
 
+    def _bidi_error(self, bidi: re.Match, where: str, end: int) -> Token:
+        # "Trojan Source": a right-to-left override inside a string makes an editor show the
+        # rest of its line (a Problem after a Description "...", say) in another order than
+        # it is read (found by the red team after comments were covered)
+        return self._tok(ERR, f"a {where} holds the bidirectional control U+{ord(bidi.group()):04X}, "
+                              f"which changes how the text after it is shown; remove it",
+                         bidi.start(), end)          # at the control, spanning the whole token
+
     def _tok(self, kind: str, value: str, start: int, end: int) -> Token:
         line, col = self.position(start)
         return Token(kind, value, start, end, line, col)
@@ -150,12 +158,18 @@ class Lexer:
             if m is None:
                 return self._tok(ERR, "unterminated string (the quote opened here is never closed)",
                                  i, n)
+            bidi = _BIDI.search(text, i, m.end())
+            if bidi:            # as in a comment: it reorders how the rest of the line is shown
+                return self._bidi_error(bidi, "string", m.end())
             return self._tok(STR, m.group(1).replace('\\"', '"'), i, m.end())
         if text.startswith("{`", i):
             # Bellerophon's verbatim argument: nothing inside it is a token
             j = text.find("`}", i + 2)
             if j < 0:
                 return self._tok(ERR, "unterminated quoted argument {`...`} (no closing `})", i, n)
+            bidi = _BIDI.search(text, i, j)
+            if bidi:
+                return self._bidi_error(bidi, "quoted argument", j + 2)
             return self._tok(QUOTE, text[i + 2:j], i, j + 2)
         if ch == "\\":
             for kw in ("\\forall", "\\exists"):

@@ -330,6 +330,8 @@ class _Reader:
         if t.kind != IDENT:
             return False
         w = t.value
+        if w not in _BLOCK_WORDS and self.peek(1).kind == ERR:      # e.g. a string refused
+            raise self.error(self.peek(1), self.peek(1).value)
         if w not in _BLOCK_WORDS and self.peek(1).kind == STR:      # Description "...". etc.
             self.advance()
             text = self.advance()
