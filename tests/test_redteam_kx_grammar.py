@@ -314,3 +314,153 @@ def test_a_bidirectional_control_in_an_entry_name_is_refused(tmp_path):
     assert not any(e.status == "proved" for e in res.entries)
     assert "t.kyx:1:16: a string holds the bidirectional control U+202E" in \
         (res.error or " ".join(e.message for e in res.entries))
+
+
+# ── random formulas: connectives, '<-', '!', quantifier scope ──
+# KeYmaera X (DLParser: biimplication < backImplication < implication < disjunct < conjunct <
+# baseF): '<->' is not associative, '<-' is left-associative and looser than '->', '->' '|'
+# '&' are right-associative, and '!', '\forall x', '\exists x' take one base formula.  Atoms
+# are x > 0, x < 1, y > 0 and true/false; a quantifier over x is decided exactly by the five
+# points -1, 0, 1/2, 1, 2, which meet every sign pattern of the atoms.
+POINTS = [Fraction(-1), Fraction(0), Fraction(1, 2), Fraction(1), Fraction(2)]
+
+
+def _kx_formula_value(tokens, env):
+    pos = [0]
+
+    def peek():
+        return tokens[pos[0]] if pos[0] < len(tokens) else None
+
+    def take():
+        pos[0] += 1
+        return tokens[pos[0] - 1]
+
+    def base():              # returns a function of the environment (so quantifiers can vary x)
+        t = take()
+        if t == "!":
+            inner = base()
+            return lambda e: not inner(e)
+        if t in ("\\forall", "\\exists"):
+            v, inner = take(), base()
+            pick = all if t == "\\forall" else any
+            return lambda e: pick(inner({**e, v: p}) for p in POINTS)
+        if t == "(":
+            inner = biimplication()
+            assert take() == ")"
+            return inner
+        if t in ("true", "false"):
+            return lambda e: t == "true"
+        op, bound = take(), Fraction(take())
+        return (lambda e: e[t] > bound) if op == ">" else (lambda e: e[t] < bound)
+
+    def chain(sub, op, combine):          # right-associative
+        parts = [sub()]
+        while peek() == op:
+            take()
+            parts.append(sub())
+
+        def value(e):
+            out = parts[-1](e)
+            for p in reversed(parts[:-1]):
+                out = combine(p(e), out)
+            return out
+        return value
+
+    def conjunct():
+        return chain(base, "&", lambda a, b: a and b)
+
+    def disjunct():
+        return chain(conjunct, "|", lambda a, b: a or b)
+
+    def implication():
+        return chain(disjunct, "->", lambda a, b: (not a) or b)
+
+    def back_implication():
+        left = implication()
+        while peek() == "<-":
+            take()
+            hyp, acc = implication(), left
+            left = (lambda h, c: lambda e: (not h(e)) or c(e))(hyp, acc)
+        return left
+
+    def biimplication():
+        left = back_implication()
+        if peek() == "<->":
+            take()
+            right = back_implication()
+            return lambda e: left(e) == right(e)
+        return left
+
+    f = biimplication()
+    assert pos[0] == len(tokens), tokens
+    return f(env)
+
+
+def _our_formula_value(f, env):
+    from dl.syntax import And, Cmp, Equiv, Exists, FalseF, Forall, Imply, Not, Or, TrueF
+    from dl.arith.exact import eval_term
+    match f:
+        case TrueF():
+            return True
+        case FalseF():
+            return False
+        case Cmp(op, left, right):
+            a, b = eval_term(left, env), eval_term(right, env)
+            return {">": a > b, "<": a < b}[op]
+        case Not(p):
+            return not _our_formula_value(p, env)
+        case And(p, q):
+            return _our_formula_value(p, env) and _our_formula_value(q, env)
+        case Or(p, q):
+            return _our_formula_value(p, env) or _our_formula_value(q, env)
+        case Imply(p, q):
+            return (not _our_formula_value(p, env)) or _our_formula_value(q, env)
+        case Equiv(p, q):
+            return _our_formula_value(p, env) == _our_formula_value(q, env)
+        case Forall(names, body) | Exists(names, body):
+            pick = all if isinstance(f, Forall) else any
+            (v,) = names
+            return pick(_our_formula_value(body, {**env, v: p}) for p in POINTS)
+    raise AssertionError(f)
+
+
+def _random_formula(rng, depth=3):
+    def base(d):
+        r = rng.random()
+        if d > 0 and r < 0.2:
+            return ["("] + formula(d - 1) + [")"]
+        if d > 0 and r < 0.35:
+            return ["!"] + base(d - 1)
+        if d > 0 and r < 0.5:
+            return [rng.choice(["\\forall", "\\exists"]), rng.choice("xy")] + base(d - 1)
+        if r < 0.55:
+            return [rng.choice(["true", "false"])]
+        return rng.choice([["x", ">", "0"], ["x", "<", "1"], ["y", ">", "0"]])
+
+    def formula(d):
+        out = base(d)
+        for _ in range(rng.choice([0, 1, 2, 3])):
+            out += [rng.choice(["&", "|", "->", "<-", "&", "|"])] + base(d)
+        if rng.random() < 0.15:
+            out += ["<->"] + base(d)
+        return out
+
+    return formula(depth)
+
+
+def test_random_formulas_mean_here_what_they_mean_in_keymaera_x():
+    from dl.parse.parser import parse_formula
+    from dl.printer import pretty_formula
+    rng = random.Random(5)
+    read = 0
+    for _ in range(1500):
+        tokens = _random_formula(rng)
+        ours = parse_formula(" ".join(tokens))
+        read += 1
+        printed = _tokens(pretty_formula(ours))
+        for x, y in [(Fraction(-1), Fraction(1)), (Fraction(1, 2), Fraction(-1)), (Fraction(2), Fraction(2))]:
+            env = {"x": x, "y": y}
+            want = _kx_formula_value(tokens, env)
+            assert _our_formula_value(ours, env) == want, (" ".join(tokens), str(ours), env)
+            assert _kx_formula_value(printed, env) == want, (" ".join(tokens), printed)
+    assert read == 1500
