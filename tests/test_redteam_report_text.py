@@ -35,10 +35,11 @@ def test_a_name_cannot_print_a_verdict_line_or_an_escape(tmp_path, capsys):
 
 
 def test_other_unprintable_characters_in_names_are_escaped(tmp_path, capsys):
-    rc, out, err = _run(tmp_path, capsys, name="a\u202eb\u2028c\td", problem="x > 1 -> x > 0")
+    # (a bidirectional control in a string is refused by the reader itself)
+    rc, out, err = _run(tmp_path, capsys, name="a\x07b\u2028c\td", problem="x > 1 -> x > 0")
     assert rc == 0
-    assert "a\\u202eb\\u2028c\\td" in out, out
-    assert not any(ch in out + err for ch in "\u202e\u2028\t")
+    assert "a\\x07b\\u2028c\\td" in out, out
+    assert not any(ch in out + err for ch in "\x07\u2028\t")
 
 
 def test_printable_names_are_unchanged(tmp_path, capsys):
