@@ -464,3 +464,33 @@ def test_random_formulas_mean_here_what_they_mean_in_keymaera_x():
             assert _our_formula_value(ours, env) == want, (" ".join(tokens), str(ours), env)
             assert _kx_formula_value(printed, env) == want, (" ".join(tokens), printed)
     assert read == 1500
+
+
+# ── look-alikes of the comment delimiters ──
+# HOLE (fixed): "x >= 0 -> x >= 0 /* a note *<U+2215> & x > 5 /**/" was proved: U+2215 DIVISION
+# SLASH is drawn like '/', so an editor shows the comment closed after "note" and the Problem
+# "x >= 0 -> x >= 0 & x > 5" (false at x = 0), but the comment runs to the '*/' of "/**/".
+LOOKALIKES = ["\u2215", "\u2044", "\u29f8", "\uff0f", "\u2217", "\uff0a", "\u204e", "\u30ce"]
+
+
+@pytest.mark.parametrize("ch", LOOKALIKES, ids=[f"U+{ord(c):04X}" for c in LOOKALIKES])
+def test_a_comment_cannot_look_closed_where_it_is_not(tmp_path, ch):
+    close = f"*{ch}" if ch in "\u2215\u2044\u29f8\uff0f\u30ce" else f"{ch}/"
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; End.\nProblem\n'
+                    f"  x >= 0 -> x >= 0 /* a note {close} & x > 5 /**/\nEnd.\nEnd.\n",
+                    encoding="utf-8")
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "error" and e.input_error, (e.status, e.message)
+    col = 30 + close.index(ch)
+    assert f"t.kyx:4:{col}: a comment holds U+{ord(ch):04X}, which looks like" in e.message, \
+        e.message
+
+
+def test_typographic_characters_in_comments_still_read(tmp_path):
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; End.\n'
+                    "Problem /* x ≥ 1 — so… › x ≥ 0 (Müller, ½) */ x >= 1 -> x >= 0 End.\nEnd.\n",
+                    encoding="utf-8")
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "proved", e.message

@@ -46,6 +46,12 @@ _BLANK = re.compile(r"(?:[ \t\n\r]+|//[^\n]*)*")
 # Bidirectional controls reorder how the text around them is shown ("Trojan Source"): in a
 # comment they can make the Problem look like another formula than the one read; refused.
 _BIDI = re.compile("[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+# Characters drawn like '/' or '*' (Unicode's confusables of U+002F and U+002A, and their
+# fullwidth forms): "/* note *<U+2215> & x > 5 /**/" shows a comment closed after "note" but
+# the comment runs on to the "*/" at the end, hiding "& x > 5" (found by the red team)
+_LOOKALIKE = re.compile("[\u066d\u1735\u2041\u2044\u204e\u2055\u2215\u2217\u22c6\u2571"
+                        "\u2731-\u273d\u27cb\u29f8\u2cc6\u2f03\u3033\u30ce\u31d3\u4e3f"
+                        "\ufe61\uff0a\uff0f]")
 _ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
 
 
@@ -113,6 +119,12 @@ class Lexer:
                     return self._tok(ERR, f"a comment holds the bidirectional control "
                                           f"U+{ord(bidi.group()):04X}, which changes how the text "
                                           f"around it is shown; remove it", bidi.start(), bidi.end())
+                alike = _LOOKALIKE.search(text, first, i) if i > first else None
+                if alike:
+                    return self._tok(ERR, f"a comment holds U+{ord(alike.group()):04X}, which looks "
+                                          f"like '/' or '*': an editor shows the comment ending "
+                                          f"elsewhere than it does; remove it",
+                                     alike.start(), alike.end())
                 return i
             j = text.find("*/", i + 2)
             if j < 0:
