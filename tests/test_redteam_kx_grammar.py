@@ -494,3 +494,18 @@ def test_typographic_characters_in_comments_still_read(tmp_path):
                     encoding="utf-8")
     (e,) = verify_file(path, timeout=5).entries
     assert e.status == "proved", e.message
+
+
+# HOLE (fixed): the same with an invisible character: "*<U+200B>/" is drawn as "*/".
+INVISIBLE = ["\u200b", "\u200d", "\u2060", "\ufeff", "\u00ad", "\u034f", "\u0301"]
+
+
+@pytest.mark.parametrize("ch", INVISIBLE, ids=[f"U+{ord(c):04X}" for c in INVISIBLE])
+def test_an_invisible_character_cannot_fake_the_end_of_a_comment(tmp_path, ch):
+    path = tmp_path / "t.kyx"
+    path.write_text('ArchiveEntry "a"\nProgramVariables Real x; End.\nProblem\n'
+                    f"  x >= 0 -> x >= 0 /* a note *{ch}/ & x > 5 /**/\nEnd.\nEnd.\n",
+                    encoding="utf-8")
+    (e,) = verify_file(path, timeout=5).entries
+    assert e.status == "error" and e.input_error, (e.status, e.message)
+    assert f"t.kyx:4:31: a comment holds '*' followed by U+{ord(ch):04X}" in e.message, e.message

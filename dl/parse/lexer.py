@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import bisect
 import re
+import unicodedata
 from dataclasses import dataclass
 
 from dl.parse.errors import ParseError
@@ -53,6 +54,18 @@ _LOOKALIKE = re.compile("[\u066d\u1735\u2041\u2044\u204e\u2055\u2215\u2217\u22c6
                         "\u2731-\u273d\u27cb\u29f8\u2cc6\u2f03\u3033\u30ce\u31d3\u4e3f"
                         "\ufe61\uff0a\uff0f]")
 _ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
+
+
+def _fake_close(text: str, start: int, end: int) -> int | None:
+    """The offset of an invisible character (format or combining, e.g. U+200B) right after a
+    '*' inside a block comment: "*<U+200B>/" is drawn as "*/" but does not close the comment,
+    so the text after it looked like formula and was comment (found by the red team)."""
+    k = text.find("*", start, end)
+    while k >= 0:
+        if k + 1 < end and unicodedata.category(text[k + 1]) in ("Cf", "Mn", "Me", "Mc"):
+            return k + 1
+        k = text.find("*", k + 1, end)
+    return None
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,6 +142,11 @@ class Lexer:
             j = text.find("*/", i + 2)
             if j < 0:
                 return self._tok(ERR, "unterminated comment /* ... */ (no closing */)", i, n)
+            k = _fake_close(text, i + 2, j)
+            if k is not None:
+                return self._tok(ERR, f"a comment holds '*' followed by U+{ord(text[k]):04X}, "
+                                      f"which is not drawn: an editor shows '*/' where the "
+                                      f"comment does not end; remove it", k, k + 1)
             i = j + 2
 
     def _bidi_error(self, bidi: re.Match, where: str, end: int) -> Token:
