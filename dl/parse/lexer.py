@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import bisect
 import re
-import unicodedata
 from dataclasses import dataclass
 
 from dl.parse.errors import ParseError
@@ -56,18 +55,6 @@ _LOOKALIKE = re.compile("[\u066d\u1735\u2041\u2044\u204e\u2055\u2215\u2217\u22c6
 _ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
 
 
-def _fake_close(text: str, start: int, end: int) -> int | None:
-    """The offset of an invisible character (format or combining, e.g. U+200B) right after a
-    '*' inside a block comment: "*<U+200B>/" is drawn as "*/" but does not close the comment,
-    so the text after it looked like formula and was comment (found by the red team)."""
-    k = text.find("*", start, end)
-    while k >= 0:
-        if k + 1 < end and unicodedata.category(text[k + 1]) in ("Cf", "Mn", "Me", "Mc"):
-            return k + 1
-        k = text.find("*", k + 1, end)
-    return None
-
-
 @dataclass(frozen=True, slots=True)
 class Token:
     kind: str
@@ -95,6 +82,20 @@ def is_fatal(tok: Token) -> bool:
     """An error token after which no later token can be placed (an unterminated string,
     comment or quoted argument swallows the rest of the file)."""
     return tok.kind == ERR and tok.value.startswith("unterminated")
+
+
+def _fake_close(text: str, start: int, end: int) -> int | None:
+    """The offset of an invisible character (format or combining, e.g. U+200B) right after a
+    '*' inside a block comment: "*<U+200B>/" is drawn as "*/" but does not close the comment,
+    so the text after it looked like formula and was comment (found by the red team)."""
+    k = text.find("*", start, end)
+    while k >= 0:
+        if k + 1 < end and ord(text[k + 1]) > 127:
+            import unicodedata          # only here: a comment with '*' before a non-ASCII character
+            if unicodedata.category(text[k + 1]) in ("Cf", "Mn", "Me", "Mc"):
+                return k + 1
+        k = text.find("*", k + 1, end)
+    return None
 
 
 class Lexer:
