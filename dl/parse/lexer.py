@@ -35,13 +35,23 @@ _OP = re.compile("|".join(re.escape(o) for o in _OPS))
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"[0-9]+(?:\.[0-9]+)?")
 _STRING = re.compile(r'"((?:[^"\\]|\\"|\\(?!"))*)"')
-_BLANK = re.compile(r"(?:\s+|//[^\n]*)*")
+# KeYmaera X's blanks are exactly these four (DLParser.DLWhitespace).  Python's \s also matches
+# characters an editor shows as something else: U+1680 OGHAM SPACE MARK is drawn as a dash, so
+# "<U+1680>2 > 1" was proved while the file showed "-2 > 1" (found by the red team); any other
+# "space" is an error at its position, as in KeYmaera X.
+_BLANK = re.compile(r"(?:[ \t\n\r]+|//[^\n]*)*")
 # A // comment runs to the next \n.  Editors (and Python's splitlines) also break lines at
 # these: text after one would look like the next line of the formula but be read as comment
 # (found by the red team: "x>=0 -> x>=0 // c<U+2028>& x>5" was proved), so it is refused.
 # Bidirectional controls reorder how the text around them is shown ("Trojan Source"): in a
 # comment they can make the Problem look like another formula than the one read; refused.
 _BIDI = re.compile("[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+# Characters drawn like '/' or '*' (Unicode's confusables of U+002F and U+002A, and their
+# fullwidth forms): "/* note *<U+2215> & x > 5 /**/" shows a comment closed after "note" but
+# the comment runs on to the "*/" at the end, hiding "& x > 5" (found by the red team)
+_LOOKALIKE = re.compile("[\u066d\u1735\u2041\u2044\u204e\u2055\u2215\u2217\u22c6\u2571"
+                        "\u2731-\u273d\u27cb\u29f8\u2cc6\u2f03\u3033\u30ce\u31d3\u4e3f"
+                        "\ufe61\uff0a\uff0f]")
 _ODD_BREAK = re.compile("//[^\n]*?([\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029])(?<!\r(?=\n))")
 
 
@@ -86,6 +96,20 @@ def is_fatal(tok: Token) -> bool:
     return tok.kind == ERR and tok.value.startswith("unterminated")
 
 
+def _fake_close(text: str, start: int, end: int) -> int | None:
+    """The offset of an invisible character (format or combining, e.g. U+200B) right after a
+    '*' inside a block comment: "*<U+200B>/" is drawn as "*/" but does not close the comment,
+    so the text after it looked like formula and was comment (found by the red team)."""
+    k = text.find("*", start, end)
+    while k >= 0:
+        if k + 1 < end and ord(text[k + 1]) > 127:
+            import unicodedata          # only here: a comment with '*' before a non-ASCII character
+            if unicodedata.category(text[k + 1]) in ("Cf", "Mn", "Me", "Mc"):
+                return k + 1
+        k = text.find("*", k + 1, end)
+    return None
+
+
 class Lexer:
     """Character-level scanner over one text (BOM already removed)."""
 
@@ -121,11 +145,30 @@ class Lexer:
                     return self._tok(ERR, f"a comment holds the bidirectional control "
                                           f"U+{ord(bidi.group()):04X}, which changes how the text "
                                           f"around it is shown; remove it", bidi.start(), bidi.end())
+                alike = _LOOKALIKE.search(text, first, i) if i > first else None
+                if alike:
+                    return self._tok(ERR, f"a comment holds U+{ord(alike.group()):04X}, which looks "
+                                          f"like '/' or '*': an editor shows the comment ending "
+                                          f"elsewhere than it does; remove it",
+                                     alike.start(), alike.end())
                 return i
             j = text.find("*/", i + 2)
             if j < 0:
                 return self._tok(ERR, "unterminated comment /* ... */ (no closing */)", i, n)
+            k = _fake_close(text, i + 2, j)
+            if k is not None:
+                return self._tok(ERR, f"a comment holds '*' followed by U+{ord(text[k]):04X}, "
+                                      f"which is not drawn: an editor shows '*/' where the "
+                                      f"comment does not end; remove it", k, k + 1)
             i = j + 2
+
+    def _bidi_error(self, bidi: re.Match, where: str, end: int) -> Token:
+        # "Trojan Source": a right-to-left override inside a string makes an editor show the
+        # rest of its line (a Problem after a Description "...", say) in another order than
+        # it is read (found by the red team after comments were covered)
+        return self._tok(ERR, f"a {where} holds the bidirectional control U+{ord(bidi.group()):04X}, "
+                              f"which changes how the text after it is shown; remove it",
+                         bidi.start(), end)          # at the control, spanning the whole token
 
     def _tok(self, kind: str, value: str, start: int, end: int) -> Token:
         line, col = self.position(start)
@@ -158,18 +201,28 @@ class Lexer:
             if m is None:
                 return self._tok(ERR, "unterminated string (the quote opened here is never closed)",
                                  i, n)
+            bidi = _BIDI.search(text, i, m.end())
+            if bidi:            # as in a comment: it reorders how the rest of the line is shown
+                return self._bidi_error(bidi, "string", m.end())
             return self._tok(STR, m.group(1).replace('\\"', '"'), i, m.end())
         if text.startswith("{`", i):
             # Bellerophon's verbatim argument: nothing inside it is a token
             j = text.find("`}", i + 2)
             if j < 0:
                 return self._tok(ERR, "unterminated quoted argument {`...`} (no closing `})", i, n)
+            bidi = _BIDI.search(text, i, j)
+            if bidi:
+                return self._bidi_error(bidi, "quoted argument", j + 2)
             return self._tok(QUOTE, text[i + 2:j], i, j + 2)
         if ch == "\\":
             for kw in ("\\forall", "\\exists"):
                 if text.startswith(kw, i) and not (i + len(kw) < n and text[i + len(kw)].isalnum()):
                     return self._tok(OP, kw, i, i + len(kw))
             return self._tok(ERR, "unknown token '\\': expected \\forall or \\exists", i, i + 1)
+        if ch.isspace():
+            return self._tok(ERR, f"the character U+{ord(ch):04X} is not a blank in KeYmaera X "
+                                  f"(only space, tab, newline and carriage return are); an editor "
+                                  f"may show it as something else: remove it", i, i + 1)
         if ch in UNICODE:
             return self._tok(OP, UNICODE[ch], i, i + 1)
         m = _OP.match(text, i)
