@@ -77,3 +77,17 @@ def test_a_file_error_on_stderr_is_escaped_too(tmp_path, capsys):
     assert cli.main(["verify", str(path), "--no-cache", "-q"]) == 2
     out = capsys.readouterr()
     assert "\x1b" not in out.out + out.err and "\\x1b[8m" in out.err, out.err
+
+
+def test_the_simulator_prints_the_name_escaped(tmp_path, capsys):
+    # `dl simulate` printed the entry's name raw: the same name could print a fake
+    # "no violation" line and hide the real report
+    path = tmp_path / "s.kyx"
+    path.write_text(f'ArchiveEntry "{FAKE}"\nProgramVariables Real x; End.\n'
+                    "Problem x > 0 -> [x := x - 1;] x > 0 End.\nEnd.\n", encoding="utf-8")
+    cli.main(["simulate", str(path), "--runs", "3", "--steps", "2"])
+    out = capsys.readouterr()
+    for text in (out.out, out.err):
+        assert "\x1b" not in text, text
+        assert not any(line.lstrip().startswith("=> PROVED") for line in text.splitlines())
+    assert "fake\\n  => PROVED" in out.out

@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from dl.sim.certify import NOT_CERTIFIED, certify_trace
     from dl.sim.simulate import Trace, Unsupported, replay_trace, simulate
     from dl.verify import resolve_target
+    from dl.report.text import shown       # a name from the file may hold escapes
 
     if args.runs < 1 or args.steps < 0:
         return _err("dl simulate: --runs must be >= 1 and --steps >= 0")
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
                 rep = replay_trace(problem, trace)
             except Unsupported as exc:
                 return _err(f"{where}: cannot simulate: {exc}")
-            print(f"  {entry.name}")
+            print(f"  {shown(entry.name)}")
             print(f"    replay of {args.replay}: {rep.message}")
             print(f"    {len(rep.trace.points)} states, end time {rep.trace.duration:.6g}, "
                   f"largest deviation from the recorded end state {rep.max_deviation:.3g}")
@@ -139,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
                            max_counterexamples=5)
         except Unsupported as exc:
             return _err(f"{where}: cannot simulate: {exc}")
-        print(f"  {entry.name}")
+        print(f"  {shown(entry.name)}")
         print(f"    strategy {res.strategy}, seed {res.seed}, {res.steps} loop iterations")
         print(f"    runs: {res.runs}" + (f" ({res.abandoned} more abandoned: every attempt "
                                          f"was blocked by a test)" if res.abandoned else ""))
