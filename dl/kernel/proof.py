@@ -30,6 +30,29 @@ class RuleError(ValueError):
     """A rule does not apply: wrong shape, or a side condition fails.  Nothing changes."""
 
 
+class _Message:
+    """A :class:`RuleError`'s message, written only when it is read: ``template.format(*parts)``.
+
+    A proof search (``auto``'s, the tests' exhaustive one) tries every rule at every position
+    and reads few of the refusals; printing the refused formula for each one was most of the
+    cost of a refusal.  ``RuleError(_Message(...))`` reads exactly as the eager f-string did:
+    ``str`` and ``repr`` of the error, and a pickled copy, carry the same text
+    (tests/test_kernel_messages.py).  Only the message's text depends on this, never a rule."""
+    __slots__ = ("template", "parts")
+
+    def __init__(self, template: str, *parts) -> None:
+        self.template, self.parts = template, parts
+
+    def __str__(self) -> str:
+        return self.template.format(*self.parts)
+
+    def __repr__(self) -> str:
+        return repr(str(self))
+
+    def __reduce__(self):
+        return str, (str(self),)
+
+
 class ArithmeticNotProved(RuleError):
     """QE did not close the goal; ``answer`` says why (invalid with a checked counterexample,
     or unknown)."""
@@ -456,7 +479,7 @@ def _mentioning(fs: tuple[Formula, ...], x: str) -> list[int]:
 
 def _expect(f: Formula, kind, pos: int, what: str):
     if not isinstance(f, kind):
-        raise RuleError(f"position {pos} holds {f}, not {what}")
+        raise RuleError(_Message("position {} holds {}, not {}", pos, f, what))
     return f
 
 
@@ -473,9 +496,11 @@ def _constant_context(goal: Sequent, pos: int, changed: frozenset[str]):
 
 
 def _box(goal: Sequent, pos: int, kind, what: str) -> Box:
-    f = _expect(goal.at(pos), Box, pos, f"a box [{what}]P")
+    f = goal.at(pos)
+    if not isinstance(f, Box):
+        raise RuleError(_Message("position {} holds {}, not a box [{}]P", pos, f, what))
     if not isinstance(f.program, kind):
-        raise RuleError(f"position {pos} holds [{f.program}]…, not [{what}]…")
+        raise RuleError(_Message("position {} holds [{}]…, not [{}]…", pos, f.program, what))
     return f
 
 
