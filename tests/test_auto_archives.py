@@ -29,6 +29,11 @@ FALSE_FAILS_AT = {
 }
 
 
+# the tests that read ``results`` run on one xdist worker, so the four archives are verified
+# once (each worker that ran one of them verified all four again)
+_RESULTS = pytest.mark.xdist_group("auto-archives-results")
+
+
 @pytest.fixture(scope="module")
 def results():
     out = {}
@@ -49,6 +54,7 @@ def _true_entries():
 
 
 @pytest.mark.parametrize("name", _true_entries())
+@_RESULTS
 def test_tutorial_shape_is_proved(results, name):
     e = results[name]
     assert e.status == "proved", f"{name}: {e.message}"
@@ -58,6 +64,7 @@ def test_tutorial_shape_is_proved(results, name):
 
 
 @pytest.mark.parametrize("name", sorted(FALSE_FAILS_AT))
+@_RESULTS
 def test_false_variant_fails_where_it_must(results, name):
     e = results[name]
     assert e.status in ("open", "refuted"), f"{name} must not be proved"
@@ -65,6 +72,7 @@ def test_false_variant_fails_where_it_must(results, name):
     assert e.session.label(first).startswith(FALSE_FAILS_AT[name]), e.session.label(first)
 
 
+@_RESULTS
 def test_every_false_variant_is_listed(results):
     assert {n for n in results if n.startswith("False/")} == set(FALSE_FAILS_AT)
 

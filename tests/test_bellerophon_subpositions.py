@@ -19,6 +19,10 @@ pytestmark = pytest.mark.usefixtures("shared_answers")
 ARCHIVE = Path(__file__).resolve().parent / "corpus" / "auto_archives" / "subpositions.kyx"
 
 
+# the tests that read ``results`` run on one xdist worker, so the archive is verified once
+_RESULTS = pytest.mark.xdist_group("subpositions-results")
+
+
 @pytest.fixture(scope="module")
 def results():
     res = verify_file(ARCHIVE, timeout=20)
@@ -32,6 +36,7 @@ def _names(prefix_false: bool):
 
 
 @pytest.mark.parametrize("name", _names(False))
+@_RESULTS
 def test_tactic_at_a_sub_position_runs_as_written(results, name):
     e = results[name]
     assert e.status == "proved", e.message
@@ -39,6 +44,7 @@ def test_tactic_at_a_sub_position_runs_as_written(results, name):
 
 
 @pytest.mark.parametrize("name", _names(True))
+@_RESULTS
 def test_false_variant_is_not_proved(results, name):
     e = results[name]
     assert e.status != "proved"

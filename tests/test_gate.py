@@ -8,6 +8,7 @@ import pytest
 import z3
 
 import cli
+from conftest import sharing_answers
 from dl import gate
 from dl.arith import z3bridge
 from dl.arith.cache import ProofCache
@@ -102,12 +103,21 @@ def test_shards_partition_the_plan():
 THREE = ["simple1", "simple2", "bounding_circles"]
 
 
+# The tests that read ``three_in_one_process`` run on one xdist worker (it is made once), and
+# the shard runs below take z3's answers from it (conftest.sharing_answers: the same questions,
+# the same answers, the kernel still runs every step).  The jobs=2 run asks z3 itself, in its
+# own processes.
+_THREE = pytest.mark.xdist_group("gate-three-models")
+
+
 @pytest.fixture(scope="module")
 def three_in_one_process():
     """One run of THREE with jobs=1 (no cache), read by the tests below (they only read it)."""
-    return _run(THREE, jobs=1)
+    with sharing_answers():
+        return _run(THREE, jobs=1)
 
 
+@_THREE
 def test_jobs_2_gives_the_same_results_as_jobs_1(three_in_one_process):
     two = _run(THREE, jobs=2)
     assert _statuses(three_in_one_process) == _statuses(two)
@@ -126,12 +136,14 @@ def test_junit_is_well_formed_and_counts_failures(tmp_path):
     assert failure is not None and "dI step" in failure.text
 
 
+@_THREE
 def test_shard_reports_merge_into_the_full_report(tmp_path, three_in_one_process):
     outs = []
     for k in (1, 2):
         out = tmp_path / f"s{k}.json"
-        code = cli.main(["verify", "simple1", "simple2", "bounding_circles", "--shard", f"{k}/2",
-                         "--json", str(out), "-q", "--no-cache"])
+        with sharing_answers():
+            code = cli.main(["verify", "simple1", "simple2", "bounding_circles", "--shard",
+                             f"{k}/2", "--json", str(out), "-q", "--no-cache"])
         assert code == 0
         outs.append(str(out))
     merged = tmp_path / "m.json"

@@ -11,8 +11,9 @@ import cli
 from dl import gate
 from tests.conftest import validate_report
 
-# z3 is asked each distinct question once per test process (conftest.shared_answers)
-pytestmark = pytest.mark.usefixtures("shared_answers")
+# z3 is asked each distinct question once per test process (conftest.shared_answers); every
+# test reads the ``shards`` runs, so they run on one xdist worker and the runs are made once
+pytestmark = [pytest.mark.usefixtures("shared_answers"), pytest.mark.xdist_group("shard-plan")]
 
 TARGETS = ["simple1", "simple2", "bounding_circles"]      # small models: 3+ entries
 
