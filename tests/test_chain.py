@@ -28,6 +28,11 @@ def run(n: int, mutant: Mutant | None = None):
     return verify_entry(entry(n, mutant), prove, "chain")
 
 
+# the tests that read ``chain3`` run on one xdist worker, so the three-follower proof is made
+# once (each worker that ran one of them proved it again)
+_CHAIN3 = pytest.mark.xdist_group("chain3-proof")
+
+
 @pytest.fixture(scope="module")
 def chain3():
     return run(3)
@@ -95,11 +100,13 @@ def test_one_follower_proves_like_the_intermediate_model(chain1):
     assert ours == [o.label for o in ref.obligations]
 
 
+@_CHAIN3
 def test_three_followers_are_proved(chain3):
     assert chain3.status == "proved", chain3.message
     assert chain3.session.proved
 
 
+@_CHAIN3
 def test_every_obligation_is_about_one_link(chain3):
     """No obligation mentions robots of two links: each is inside some {k-1, k}."""
     for o in chain3.obligations:
@@ -125,6 +132,7 @@ def _ode_steps(result):
     return out
 
 
+@_CHAIN3
 def test_a_link_carries_only_its_own_robots_motion(chain3):
     """dropODE: link k's ODE steps see robots k-1 and k (and the leader's speed and heading,
     which the domain reads) — the same equations, renamed, for every link k >= 2, so its ODE
@@ -142,6 +150,7 @@ def test_a_link_carries_only_its_own_robots_motion(chain3):
     assert applied and all(a.premises[0] != a.goal for a in applied)
 
 
+@_CHAIN3
 def test_the_work_per_link_is_the_same_for_every_follower_link(chain3):
     per_link: dict[int, list[str]] = {}
     for o in chain3.obligations:

@@ -164,6 +164,8 @@ IN_SUITE = ('leader-approach-doubled',)
 @pytest.mark.parametrize("name,old,new,label", [
     pytest.param(*m, id=m[0], marks=() if m[0] in IN_SUITE else pytest.mark.slow)
     for m in MUTANTS])
+# on the model's worker: a mutant's obligations are mostly the model's, answered once
+@shares_proof(MODEL)
 def test_mutant_is_not_proved(tmp_path, proof_module, source, name, old, new, label):
     assert source.count(old) == 1, f"mutation target {old!r} occurs {source.count(old)} times"
     path = tmp_path / f"{name}.kyx"

@@ -40,6 +40,10 @@ End.
 """
 
 
+# the tests that read ``intermediate`` run on one xdist worker, so the proof is made once
+_INTERMEDIATE = pytest.mark.xdist_group("explain-intermediate")
+
+
 @pytest.fixture(scope="module")
 def intermediate():
     model, proof = resolve_target("intermediate")
@@ -57,6 +61,7 @@ def _explain_file(tmp_path, text, fmt):
     return result, explain(result, entry, fmt)
 
 
+@_INTERMEDIATE
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_every_format_renders_the_intermediate_proof(intermediate, fmt):
     result, entry, module = intermediate
@@ -71,6 +76,7 @@ def test_every_format_renders_the_intermediate_proof(intermediate, fmt):
         assert f"{o.seconds:.3f}" in out
 
 
+@_INTERMEDIATE
 def test_text_shows_inference_figures_and_lie_derivatives(intermediate):
     result, entry, _ = intermediate
     out = explain(result, entry, "text")
@@ -101,6 +107,7 @@ class _Balance(HTMLParser):
             self.stack.pop()
 
 
+@_INTERMEDIATE
 def test_html_is_self_contained_and_balanced(intermediate):
     result, entry, module = intermediate
     page = explain(result, entry, "html", overview=module.__doc__)
@@ -115,6 +122,7 @@ def test_html_is_self_contained_and_balanced(intermediate):
     assert checker.stack == []
 
 
+@_INTERMEDIATE
 def test_markdown_and_tex_shapes(intermediate):
     result, entry, _ = intermediate
     md = explain(result, entry, "md")
@@ -176,6 +184,7 @@ def test_command_exit_codes(tmp_path, capsys):
     assert explain_command.run(_args(target=str(tmp_path / "nope.kyx"))) == 2
 
 
+@_INTERMEDIATE
 def test_jupyter_reprs(intermediate):
     f = parse_formula("x>=0 & v^2<=2*b*(m-x) -> [{x'=v, v'=-b & v>=0}]x<=m")
     assert f._repr_latex_().startswith("$") and "\\le" in f._repr_latex_()
@@ -189,6 +198,7 @@ def test_jupyter_reprs(intermediate):
     assert frag.startswith('<div class="dl-explain">') and "cut 3" in frag
 
 
+@_INTERMEDIATE
 def test_browser_screenshot(intermediate, tmp_path):
     chromium = Path("/usr/bin/chromium")
     if not chromium.exists():
