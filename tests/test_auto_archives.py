@@ -6,11 +6,12 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.kernel import Provable, Sequent, replay
-from dl.parse import parse_formula
+from dl.parse import parse_archive, parse_formula
 from dl.tactics.auto import auto, loop_candidates
 from dl.tactics.core import ProofSession
-from dl.verify import verify_file
+from dl.verify import resolve_target
 
 # z3 is asked each distinct question once per test process (conftest.shared_answers)
 pytestmark = pytest.mark.usefixtures("shared_answers")
@@ -29,34 +30,27 @@ FALSE_FAILS_AT = {
 }
 
 
-# the tests that read ``results`` run on one xdist worker, so the four archives are verified
-# once (each worker that ran one of them verified all four again)
-_RESULTS = pytest.mark.xdist_group("auto-archives-results")
+def _results(file: str) -> dict:
+    """The entries of one archive, by name: its pinned statuses' run (test_statuses.py), made
+    once per process (conftest.verified); the tests that read it run on that run's worker."""
+    model, proof = resolve_target(str(ARCHIVES / file))
+    res = verified(model, proof)
+    assert not res.error, res.error
+    return {e.name: e for e in res.entries}
 
 
-@pytest.fixture(scope="module")
-def results():
-    out = {}
-    for name in TRUE_FILES + ["false_variants.kyx"]:
-        res = verify_file(ARCHIVES / name, timeout=20)
-        assert not res.error, res.error
-        for e in res.entries:
-            out[e.name] = e
-    return out
+def _names(file: str) -> list[str]:
+    return [e.name for e in parse_archive((ARCHIVES / file).read_text(), file).entries]
 
 
 def _true_entries():
-    from dl.parse import parse_archive
-    names = []
-    for f in TRUE_FILES:
-        names += [e.name for e in parse_archive((ARCHIVES / f).read_text(), f).entries]
-    return names
+    return [pytest.param(f, name, id=name, marks=shares_proof(ARCHIVES / f))
+            for f in TRUE_FILES for name in _names(f)]
 
 
-@pytest.mark.parametrize("name", _true_entries())
-@_RESULTS
-def test_tutorial_shape_is_proved(results, name):
-    e = results[name]
+@pytest.mark.parametrize("file, name", _true_entries())
+def test_tutorial_shape_is_proved(file, name):
+    e = _results(file)[name]
     assert e.status == "proved", f"{name}: {e.message}"
     # the kernel's own object, and it replays
     prov = e.session.provable
@@ -64,17 +58,17 @@ def test_tutorial_shape_is_proved(results, name):
 
 
 @pytest.mark.parametrize("name", sorted(FALSE_FAILS_AT))
-@_RESULTS
-def test_false_variant_fails_where_it_must(results, name):
-    e = results[name]
+@shares_proof(ARCHIVES / "false_variants.kyx")
+def test_false_variant_fails_where_it_must(name):
+    e = _results("false_variants.kyx")[name]
     assert e.status in ("open", "refuted"), f"{name} must not be proved"
     first = e.session.goals()[0]
     assert e.session.label(first).startswith(FALSE_FAILS_AT[name]), e.session.label(first)
 
 
-@_RESULTS
-def test_every_false_variant_is_listed(results):
-    assert {n for n in results if n.startswith("False/")} == set(FALSE_FAILS_AT)
+def test_every_false_variant_is_listed():
+    names = [n for f in TRUE_FILES + ["false_variants.kyx"] for n in _names(f)]
+    assert {n for n in names if n.startswith("False/")} == set(FALSE_FAILS_AT)
 
 
 def _auto(text: str) -> ProofSession:

@@ -5,13 +5,14 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.kernel import replay
 from dl.parse import parse_archive, parse_formula
 from dl.syntax import Forall
 from dl.tactics.bellerophon import run_tactic
 from dl.tactics.bellerophon.subpositions import our_path
 from dl.tactics.core import ProofSession, TacticFailed
-from dl.verify import verify_file
+from dl.verify import resolve_target
 
 # z3 is asked each distinct question once per test process (conftest.shared_answers)
 pytestmark = pytest.mark.usefixtures("shared_answers")
@@ -19,13 +20,15 @@ pytestmark = pytest.mark.usefixtures("shared_answers")
 ARCHIVE = Path(__file__).resolve().parent / "corpus" / "auto_archives" / "subpositions.kyx"
 
 
-# the tests that read ``results`` run on one xdist worker, so the archive is verified once
-_RESULTS = pytest.mark.xdist_group("subpositions-results")
+# the archive's pinned statuses' run (test_statuses.py), made once per process
+# (conftest.verified); the tests that read it run on that run's worker
+_RESULTS = shares_proof(ARCHIVE)
 
 
 @pytest.fixture(scope="module")
 def results():
-    res = verify_file(ARCHIVE, timeout=20)
+    model, proof = resolve_target(str(ARCHIVE))
+    res = verified(model, proof)
     assert not res.error, res.error
     return {e.name: e for e in res.entries}
 
