@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.chain import model
 from dl.chain.model import Mutant, chain_text, robot_of
 from dl.chain.proof import obligation_robots, prove, robots
@@ -36,6 +37,11 @@ _CHAIN3 = pytest.mark.xdist_group("chain3-proof")
 @pytest.fixture(scope="module")
 def chain3():
     return run(3)
+
+
+# the tests that read ``chain1`` run on one xdist worker, with the intermediate model's
+# pinned-status run (conftest.verified) that the first of them compares with
+_CHAIN1 = shares_proof(MODELS_DIR / "intermediate.kyx")
 
 
 @pytest.fixture(scope="module")
@@ -92,9 +98,9 @@ def test_mutants_must_name_a_link_they_can_break():
 
 # ───────────────────────────── the proof ─────────────────────────────
 
+@_CHAIN1
 def test_one_follower_proves_like_the_intermediate_model(chain1):
-    module = load_proof_module(PROOFS_DIR / "intermediate.py")
-    ref = verify_file(MODELS_DIR / "intermediate.kyx", None, module).entries[0]
+    ref = verified(MODELS_DIR / "intermediate.kyx", PROOFS_DIR / "intermediate.py").entries[0]
     assert chain1.status == ref.status == "proved"
     ours = [re.sub(r"\b(fvx|fvy|fx|fy)1\b", r"\1", o.label) for o in chain1.obligations]
     assert ours == [o.label for o in ref.obligations]
@@ -323,6 +329,7 @@ def test_simulation_samples_prefer_runs_that_move():
     assert len(kept) == 3 and all(tr.duration > 0 for tr in kept)
 
 
+@_CHAIN1
 def test_dl_chain_explain_writes_the_proof_sketch(tmp_path, chain1):
     from dl.chain.command import _write_explanation
     out = tmp_path / "chain1.md"

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import shares_proof, verified
 from dl.parse import parse_archive, parse_formula
 from dl.report import explain_command
 from dl.report.explain import FORMATS, explain, result_html
@@ -40,15 +41,17 @@ End.
 """
 
 
-# the tests that read ``intermediate`` run on one xdist worker, so the proof is made once
-_INTERMEDIATE = pytest.mark.xdist_group("explain-intermediate")
+# the tests that read ``intermediate`` read the model's pinned-status run (test_statuses.py),
+# made once per process (conftest.verified), on that run's xdist worker
+_MODEL, _PROOF = resolve_target("intermediate")
+_INTERMEDIATE = shares_proof(_MODEL)
 
 
 @pytest.fixture(scope="module")
 def intermediate():
-    model, proof = resolve_target("intermediate")
+    model, proof = _MODEL, _PROOF
     module = load_proof_module(proof)
-    result = verify_file(model, proof_module=module).entries[0]
+    result = verified(model, proof).entries[0]
     entry = parse_archive(model.read_text(), str(model)).entries[0]
     return result, entry, module
 
