@@ -24,6 +24,9 @@ fuzz = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("soundness_fuzz", fuzz)
 _spec.loader.exec_module(fuzz)
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 
 def _problem(text: str):
     return parse_archive(f'ArchiveEntry "t" ProgramVariables Real x; Real y; Real v; End.\n'

@@ -13,11 +13,16 @@ import random
 import sys
 from pathlib import Path
 
+import pytest
+
 _PATH = Path(__file__).resolve().parents[1] / "bench" / "soundness_fuzz.py"
 _spec = importlib.util.spec_from_file_location("soundness_fuzz", _PATH)
 fuzz = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("soundness_fuzz", fuzz)
 _spec.loader.exec_module(fuzz)
+
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
 
 
 def test_kernel_attack_uses_the_contextual_and_ode_reduction_rules():

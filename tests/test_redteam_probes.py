@@ -11,6 +11,9 @@ import pytest
 
 from dl.verify import verify_file
 
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
 HEADER = 'ArchiveEntry "probe"\n{defs}ProgramVariables Real x; Real y; Real z; Real v; End.\n'
 
 FALSE = [

@@ -13,12 +13,16 @@ is refuted.  Deterministic (derandomized hypothesis, fixed numpy seed).
 from fractions import Fraction
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from dl.arith.exact import NotEvaluable, eval_formula, eval_term
 from dl.syntax import And, Box, Cmp, Imply, Minus, Neg, Number, ODE, Or, Plus, Power, Times, Var
 from dl.tactics.auto import auto
 from dl.tactics.core import ProofSession
+
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
 
 X, Y = Var("x"), Var("y")
 
