@@ -1,5 +1,6 @@
 """ODE invariant generation without Mathematica: polynomial first integrals found by a template
 search, each cut into the ODE and proved by dI through the kernel."""
+import pytest
 import sympy
 
 from dl.arith import sympy_bridge
@@ -7,6 +8,9 @@ from dl.parse import parse_formula, parse_program
 from dl.tactics.auto import auto
 from dl.tactics.core import ProofSession
 from dl.tactics.ode_invariants import first_integrals
+
+# z3 is asked each distinct question once per test process (conftest.shared_answers)
+pytestmark = pytest.mark.usefixtures("shared_answers")
 
 
 def _lie(p, ode):
