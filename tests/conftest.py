@@ -104,6 +104,11 @@ def _copy_result(result):
         for e in result.entries])
 
 
+# The tests that draw with matplotlib (in this process): one xdist worker imports it (about
+# 0.7 s of CPU), not both.
+DRAWS_PLOTS = pytest.mark.xdist_group("matplotlib")
+
+
 def shares_proof(path) -> pytest.MarkDecorator:
     """The xdist group of the tests that read ``verified(path, ...)``: one worker runs them."""
     try:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import shares_proof, verified
+from conftest import DRAWS_PLOTS, shares_proof, verified
 from dl.chain import model
 from dl.chain.model import Mutant, chain_text, robot_of
 from dl.chain.proof import obligation_robots, prove, robots
@@ -273,6 +273,7 @@ def test_proofs_chain_runs_the_generated_proof(tmp_path):
     assert result.entries[0].method == "proof script chain.py"
 
 
+@DRAWS_PLOTS
 def test_a_chain_plot_shows_every_robot_and_every_link(tmp_path):
     pytest.importorskip("matplotlib")
     from dl.chain.command import _plot
@@ -293,6 +294,7 @@ def _chain_trace(n: int, moving: bool = True):
     return Trace(points=points)
 
 
+@DRAWS_PLOTS
 def test_dl_simulate_plots_a_chain_as_paths_and_bands():
     """dl simulate recognises a chain by its variable names: one path per robot, one band
     line per link (not one panel per variable); the intermediate model's names are not a

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import DRAWS_PLOTS
 from dl.arith.exact import eval_formula
 from dl.parse import parse_archive
 from dl.sim.certify import certify_trace
@@ -189,6 +190,7 @@ def test_same_seed_same_runs(source):
     assert [t.choices for t in a.samples] == [t.choices for t in b.samples]
 
 
+@DRAWS_PLOTS
 def test_plot_writes_png(source, tmp_path):
     pytest.importorskip("matplotlib", reason="matplotlib (the plot extra) is not installed")
     from dl.sim.plot import plot_traces
