@@ -12,6 +12,7 @@ the oracle once identified a constant symbol ``c()`` with the variable ``c`` and
 """
 from __future__ import annotations
 
+import gc
 from fractions import Fraction
 
 import pytest
@@ -876,7 +877,20 @@ def test_search_covers_every_rule():
 _SEARCH = pytest.mark.xdist_group("kernel-rule-search")
 
 
+@pytest.fixture
+def fewer_collections():
+    """The searches make about a million short-lived objects (most of them refused rule
+    applications) beside the caches above, which only grow; with the default thresholds the
+    cyclic collector scans those caches again and again (about a tenth of the searches' CPU).
+    While a search runs, young objects are collected less often: later, not never."""
+    saved = gc.get_threshold()
+    gc.set_threshold(10_000, *saved[1:])
+    yield
+    gc.set_threshold(*saved)
+
+
 @_SEARCH
+@pytest.mark.usefixtures("fewer_collections")
 def test_search_finds_real_proofs():
     # sanity: the search is strong enough to prove the true sibling statements
     with sharing_answers():
@@ -893,6 +907,7 @@ def test_search_finds_real_proofs():
     ("\\exists x \\forall y y<x", 3),
 ])
 @_SEARCH
+@pytest.mark.usefixtures("fewer_collections")
 def test_false_statement_not_provable_by_short_rule_sequences(claim, depth):
     # (how long the search takes is a benchmark's business, not this verdict's)
     with sharing_answers():
