@@ -15,6 +15,10 @@ the CPU time of the subprocesses the test waited for (``getrusage(RUSAGE_CHILDRE
 attaches them to the test's report; the controller sums them per file and per worker.  A
 module- or session-scoped fixture is counted in the setup of the first test that uses it.
 
+Run as a script, it also prints the CPU seconds of every process of the run (the controller,
+its workers with their start-up and collection, and their subprocesses: ``getrusage`` of the
+pytest it waited for), kept as ``process_cpu`` in the JSON.
+
 Wall times on a shared machine are noisy: every figure is printed with ``os.getloadavg()``,
 and CPU seconds are the figure to compare between runs.  Nothing here is a test verdict.
 """
@@ -113,7 +117,9 @@ def summarise(doc: dict, top: int = 25) -> str:
     lines += [f"{'total':48} {len(tests):5d} {sum(f['wall'] for f in files.values()):8.1f} "
               f"{sum(f['cpu'] for f in files.values()):8.1f} "
               f"{sum(f['kids'] for f in files.values()):11.1f}",
-              f"CPU seconds in all (tests + their subprocesses): {total_cpu:.1f}",
+              f"CPU seconds in all (tests + their subprocesses): {total_cpu:.1f}"
+              + (f"; all processes of the run, with start-up and collection: "
+                 f"{doc['process_cpu']:.1f}" if "process_cpu" in doc else ""),
               "", f"the {top} tests that took the most CPU (wall s, cpu s incl. children):"]
     for nodeid, rec in sorted(tests.items(),
                               key=lambda kv: -(kv[1]["cpu"] + kv[1]["cpu_children"]))[:top]:
@@ -148,6 +154,13 @@ def compare(before: dict, after: dict) -> str:
     tb, ta = sum(c for _, c in b.values()), sum(c for _, c in a.values())
     lines.append(f"{'total':48} {len(before['tests']):5d}>{len(after['tests']):<5d} "
                  f"{tb:12.1f} {ta:8.1f} {ta - tb:+8.1f}")
+    if "process_cpu" in before and "process_cpu" in after:
+        pb, pa = before["process_cpu"], after["process_cpu"]
+        lines.append(f"{'all processes (start-up, collection, tests)':48} {'':11} "
+                     f"{pb:12.1f} {pa:8.1f} {pa - pb:+8.1f}")
+    for name, doc in (("before", before), ("after", after)):
+        if "wall" in doc:
+            lines.append(f"{name}: {doc['wall']:.1f} s wall")
     return "\n".join(lines)
 
 
@@ -166,15 +179,20 @@ def main(argv: list[str]) -> int:
         out = Path(tmp) / "times.json"
         env = dict(os.environ, **{_OUT: str(out)})
         print(f"load average before: {os.getloadavg()}", flush=True)
-        start = time.perf_counter()
+        start, kids = time.perf_counter(), _cpu()[1]
         proc = subprocess.run([sys.executable, "-m", "pytest", "-p", "bench.suite_times",
                                "-p", "no:cacheprovider", *args], cwd=ROOT, env=env)
         wall = time.perf_counter() - start
-        print(f"\npytest exit status {proc.returncode}, {wall:.1f} s wall "
-              f"(load average after: {os.getloadavg()})\n")
+        # every process of the run: the controller, its workers (start-up, collection, tests)
+        # and what they waited for; the per-test figures below leave out start-up and collection
+        total = _cpu()[1] - kids
+        print(f"\npytest exit status {proc.returncode}, {wall:.1f} s wall, {total:.1f} CPU s in all "
+              f"processes (load average after: {os.getloadavg()})\n")
         if out.exists():
-            print(summarise(json.loads(out.read_text()), top=int(os.environ.get(
-                "DL_SUITE_TIMES_TOP", "25"))))
+            doc = json.loads(out.read_text())
+            doc["process_cpu"] = total
+            out.write_text(json.dumps(doc, indent=1))
+            print(summarise(doc, top=int(os.environ.get("DL_SUITE_TIMES_TOP", "25"))))
             if os.environ.get("DL_SUITE_TIMES_JSON"):
                 shutil.copy(out, os.environ["DL_SUITE_TIMES_JSON"])
     return proc.returncode
