@@ -3,9 +3,9 @@ from pathlib import Path
 
 import pytest
 
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
-pytest.importorskip("ipykernel")
+# nbformat, nbclient and ipykernel are imported (or the test skipped) where they are used, not
+# at collection: every xdist worker collects this file, one runs it
+pytestmark = pytest.mark.xdist_group("tour")
 
 ROOT = Path(__file__).resolve().parent.parent
 TOUR = ROOT / "docs" / "tour.ipynb"
@@ -16,6 +16,7 @@ def _outputs(cell) -> list:
 
 
 def test_tour_is_committed_without_outputs():
+    nbformat = pytest.importorskip("nbformat")
     nb = nbformat.read(TOUR, as_version=4)
     nbformat.validate(nb)
     code = [c for c in nb.cells if c.cell_type == "code"]
@@ -26,6 +27,9 @@ def test_tour_is_committed_without_outputs():
 
 @pytest.fixture(scope="module")
 def executed():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
     nb = nbformat.read(TOUR, as_version=4)
     # No wall-clock verdict: a generous cap only so a hung kernel cannot hang the suite.
     client = nbclient.NotebookClient(nb, timeout=1800, kernel_name="python3",
