@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import DRAWS_PLOTS, shares_proof, verified
 from dl.chain import model
 from dl.chain.model import Mutant, chain_text, robot_of
 from dl.chain.proof import obligation_robots, prove, robots
@@ -28,9 +29,19 @@ def run(n: int, mutant: Mutant | None = None):
     return verify_entry(entry(n, mutant), prove, "chain")
 
 
+# the tests that read ``chain3`` run on one xdist worker, so the three-follower proof is made
+# once (each worker that ran one of them proved it again)
+_CHAIN3 = pytest.mark.xdist_group("chain3-proof")
+
+
 @pytest.fixture(scope="module")
 def chain3():
     return run(3)
+
+
+# the tests that read ``chain1`` run on one xdist worker, with the intermediate model's
+# pinned-status run (conftest.verified) that the first of them compares with
+_CHAIN1 = shares_proof(MODELS_DIR / "intermediate.kyx")
 
 
 @pytest.fixture(scope="module")
@@ -87,19 +98,21 @@ def test_mutants_must_name_a_link_they_can_break():
 
 # ───────────────────────────── the proof ─────────────────────────────
 
+@_CHAIN1
 def test_one_follower_proves_like_the_intermediate_model(chain1):
-    module = load_proof_module(PROOFS_DIR / "intermediate.py")
-    ref = verify_file(MODELS_DIR / "intermediate.kyx", None, module).entries[0]
+    ref = verified(MODELS_DIR / "intermediate.kyx", PROOFS_DIR / "intermediate.py").entries[0]
     assert chain1.status == ref.status == "proved"
     ours = [re.sub(r"\b(fvx|fvy|fx|fy)1\b", r"\1", o.label) for o in chain1.obligations]
     assert ours == [o.label for o in ref.obligations]
 
 
+@_CHAIN3
 def test_three_followers_are_proved(chain3):
     assert chain3.status == "proved", chain3.message
     assert chain3.session.proved
 
 
+@_CHAIN3
 def test_every_obligation_is_about_one_link(chain3):
     """No obligation mentions robots of two links: each is inside some {k-1, k}."""
     for o in chain3.obligations:
@@ -125,6 +138,7 @@ def _ode_steps(result):
     return out
 
 
+@_CHAIN3
 def test_a_link_carries_only_its_own_robots_motion(chain3):
     """dropODE: link k's ODE steps see robots k-1 and k (and the leader's speed and heading,
     which the domain reads) — the same equations, renamed, for every link k >= 2, so its ODE
@@ -142,6 +156,7 @@ def test_a_link_carries_only_its_own_robots_motion(chain3):
     assert applied and all(a.premises[0] != a.goal for a in applied)
 
 
+@_CHAIN3
 def test_the_work_per_link_is_the_same_for_every_follower_link(chain3):
     per_link: dict[int, list[str]] = {}
     for o in chain3.obligations:
@@ -258,6 +273,7 @@ def test_proofs_chain_runs_the_generated_proof(tmp_path):
     assert result.entries[0].method == "proof script chain.py"
 
 
+@DRAWS_PLOTS
 def test_a_chain_plot_shows_every_robot_and_every_link(tmp_path):
     pytest.importorskip("matplotlib")
     from dl.chain.command import _plot
@@ -278,6 +294,7 @@ def _chain_trace(n: int, moving: bool = True):
     return Trace(points=points)
 
 
+@DRAWS_PLOTS
 def test_dl_simulate_plots_a_chain_as_paths_and_bands():
     """dl simulate recognises a chain by its variable names: one path per robot, one band
     line per link (not one panel per variable); the intermediate model's names are not a
@@ -314,6 +331,7 @@ def test_simulation_samples_prefer_runs_that_move():
     assert len(kept) == 3 and all(tr.duration > 0 for tr in kept)
 
 
+@_CHAIN1
 def test_dl_chain_explain_writes_the_proof_sketch(tmp_path, chain1):
     from dl.chain.command import _write_explanation
     out = tmp_path / "chain1.md"
