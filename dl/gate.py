@@ -333,12 +333,16 @@ def to_json_doc(results: list[FileResult], plan: dict | None = None) -> dict:
 
 # ───────────────────────────── --changed ─────────────────────────────
 
+_TOOLKIT_FILES = frozenset({"cli.py", "pyproject.toml", "setup.py"})
+
+
 def changed_targets(rev: str, root: Path | None = None) -> tuple[list[str], str]:
     """Model names / .kyx files whose model or proof changed since ``rev`` (uncommitted and
     untracked changes included) in the project at ``root`` (default: the current project).
     A model is re-verified when its ``.kyx`` changed, or its proof script, or any proof script
     its script loads (transitively, see :func:`dl.pipeline.locate.script_dependencies`).
-    A change to the toolkit itself (dl/, cli.py) re-verifies every model.  Returns (targets,
+    A change to the toolkit itself (dl/, cli.py, the dependency pins in pyproject.toml and
+    setup.py) re-verifies every model.  Returns (targets,
     a note saying why)."""
     if root is None:
         root = project_root()
@@ -363,7 +367,9 @@ def changed_targets(rev: str, root: Path | None = None) -> tuple[list[str], str]
         except ValueError:
             continue          # outside this project
     models_dir = root / "models"
-    if any(p.startswith("dl/") or p == "cli.py" for p in changed):
+    # pyproject.toml and setup.py pin the dependencies (the z3 version decides what z3 proves
+    # within its budget), so a change there is a change of the toolkit too
+    if any(p.startswith("dl/") or p in _TOOLKIT_FILES for p in changed):
         return sorted(p.stem for p in models_dir.glob("*.kyx")), \
             "the toolkit changed: every model is re-verified"
     names: set[str] = set()

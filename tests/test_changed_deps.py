@@ -94,3 +94,12 @@ def test_a_script_that_does_not_parse_is_its_own_model_only(repo):
     (repo / "proofs" / "f.py").write_text("def (:\n")
     assert script_dependencies(repo / "proofs" / "f.py") == set()
     assert gate.changed_targets("HEAD", repo)[0] == ["e", "f"]
+
+
+@pytest.mark.parametrize("name", ["cli.py", "pyproject.toml", "setup.py", "dl/kernel.py"])
+def test_a_change_of_the_toolkit_or_its_dependency_pins_reverifies_every_model(repo, name):
+    # the pins decide the z3 version, and with it what z3 proves within its budget
+    (repo / name).parent.mkdir(parents=True, exist_ok=True)
+    (repo / name).write_text("changed\n")
+    targets, why = gate.changed_targets("HEAD", repo)
+    assert targets == sorted(SCRIPTS) and "toolkit" in why
