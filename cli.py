@@ -260,7 +260,8 @@ def cmd_verify(args) -> int:
                   file=sys.stderr)
             return EXIT_USAGE
     try:
-        items, errors = gate.plan(targets)
+        archives: dict = {}         # the plan's parsed files, handed to the run
+        items, errors = gate.plan(targets, archives)
         if args.entry:      # before sharding, so every shard's plan record names one plan
             items = [it for it in items if it.entry in args.entry]
             if not items and not errors:
@@ -286,7 +287,8 @@ def cmd_verify(args) -> int:
         results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
                            cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
                            progress=progress, fallback=not args.no_fallback,
-                           falsify_dir=args.falsify, recheck=args.recheck)
+                           falsify_dir=args.falsify, recheck=args.recheck,
+                           archives=archives)
     except Exception as exc:  # e.g. a proof script that does not import: report, no traceback
         print(f"dl verify: {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_USAGE

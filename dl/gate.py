@@ -25,8 +25,13 @@ class WorkItem:
     position: int = 0     # the entry's 0-based position in its file: how it is found
 
 
-def plan(targets: list[str]) -> tuple[list[WorkItem], list[FileResult]]:
-    """One work item per archive entry, in target order; unreadable files become errors."""
+def plan(targets: list[str], archives: dict | None = None
+         ) -> tuple[list[WorkItem], list[FileResult]]:
+    """One work item per archive entry, in target order; unreadable files become errors.
+
+    ``archives``, if given, receives each file's parsed archive (keyed by the item's
+    ``model``): hand it to :func:`run` so the run proves exactly the entries planned (the
+    plan and the run are about the same text) and reads and parses each file once."""
     items: list[WorkItem] = []
     errors: list[FileResult] = []
     planned: set[Path] = set()
@@ -39,6 +44,8 @@ def plan(targets: list[str]) -> tuple[list[WorkItem], list[FileResult]]:
         if failed is not None:
             errors.append(failed)
             continue
+        if archives is not None:
+            archives[_shown(model)] = archive
         for position, entry in enumerate(archive.entries):
             items.append(WorkItem(len(items), _shown(model), str(proof) if proof else None,
                                   entry.name, position))
@@ -106,13 +113,14 @@ def _configure_oracle(cache_dir: str | None, dump_dir: str | None, recheck: bool
 
 def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None,
               fallback: bool = True, falsify_dir: str | None = None,
-              recheck: bool = False) -> EntryResult:
+              recheck: bool = False, archive=None) -> EntryResult:
     _configure_oracle(cache_dir, dump_dir, recheck)
     from dl.pipeline.verdict import RECHECK
     RECHECK.enabled = recheck
     module = load_proof_module(Path(item.proof)) if item.proof else None
     result = verify_file(item.model, None, module, timeout, progress,
-                         fallback=fallback, falsify_dir=falsify_dir, positions=[item.position])
+                         fallback=fallback, falsify_dir=falsify_dir, positions=[item.position],
+                         archive=archive)
     if result.error:
         return EntryResult(item.entry, "error", 0.0, result.error, input_error=True,
                            index=item.position)
@@ -136,8 +144,12 @@ def _worker_init():
 def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout: float = 10.0,
         cache_dir: str | None = None, dump_dir: str | None = None, on_entry=None,
         progress=None, fallback: bool = True,
-        falsify_dir: str | None = None, recheck: bool = False) -> list[FileResult]:
+        falsify_dir: str | None = None, recheck: bool = False,
+        archives: dict | None = None) -> list[FileResult]:
+    """Prove the work items.  ``archives`` (filled by :func:`plan`): the parsed files, so no
+    file is read again; a file missing from it is read by its item (as without it)."""
     results: dict[int, EntryResult] = {}
+    archives = archives or {}
     if jobs <= 1 or len(items) <= 1:
         from dl.arith import z3bridge
         saved = (z3bridge.settings.cache, z3bridge.settings.dump_dir)
@@ -146,7 +158,8 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
                 if on_entry:
                     on_entry(n, len(items), item)
                 results[item.index] = _run_item(item, timeout, cache_dir, dump_dir, progress,
-                                                fallback, falsify_dir, recheck)
+                                                fallback, falsify_dir, recheck,
+                                                archives.get(item.model))
         finally:
             z3bridge.configure(*saved)
             from dl.pipeline.verdict import RECHECK
@@ -158,8 +171,10 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
             load_user_key()
         from concurrent.futures import ProcessPoolExecutor   # only for --jobs (slow import)
         with ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init) as pool:
+            # the workers get the plan's archive too (pickled: cheaper than parsing again)
             futures = {item.index: pool.submit(_run_item, item, timeout, cache_dir, dump_dir,
-                                               None, fallback, falsify_dir, recheck)
+                                               None, fallback, falsify_dir, recheck,
+                                               archives.get(item.model))
                        for item in items}
             for n, item in enumerate(items):
                 results[item.index] = futures[item.index].result()

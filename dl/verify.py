@@ -189,7 +189,7 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
                 timeout: float = z3bridge.DEFAULT_TIMEOUT, progress=None,
                 on_entry=None, fallback: bool = True,
                 falsify_dir: str | None = None,
-                positions: list[int] | None = None) -> FileResult:
+                positions: list[int] | None = None, archive=None) -> FileResult:
     """Prove entries of a .kyx file: by its proof script if ``proof_module`` has one, else by
     replaying the entry's own Bellerophon tactic (falling back to ``auto`` when the tactic
     cannot run, unless ``fallback`` is off), else by ``auto``.
@@ -202,11 +202,16 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
     whose choices, re-run in exact rational and validated interval arithmetic, certainly
     violate the postcondition (``dl.sim.certify``) makes the entry ``refuted``; a violation
     seen only in floating point leaves it ``open``.  Either trace is saved in ``falsify_dir``
-    for ``dl simulate --replay`` (see :func:`_try_to_falsify`)."""
+    for ``dl simulate --replay`` (see :func:`_try_to_falsify`).
+
+    ``archive``: the file as already read by :func:`read_archive` (the CI plan's, see
+    :func:`dl.gate.plan`), so the entries proved are exactly the ones planned and the file is
+    not read and parsed a second time; without it, ``path`` is read."""
     shown = str(path)
-    archive, failed = read_archive(path)
-    if failed is not None:
-        return failed
+    if archive is None:
+        archive, failed = read_archive(path)
+        if failed is not None:
+            return failed
     numbered = list(enumerate(archive.entries))
     if positions is not None:
         wanted = set(positions)
