@@ -130,6 +130,7 @@ class ProofCache:
                  key: bytes | None = None):
         self.dir = Path(directory) if directory is not None else default_answers_dir()
         self.dir.mkdir(parents=True, exist_ok=True)
+        self._dirname = os.fspath(self.dir)
         self.read = read
         self.stats = CacheStats()
         self._key = key if key is not None else load_user_key()
@@ -139,11 +140,18 @@ class ProofCache:
         return _digest(key_fields(text, solver, version, timeout, **budget))
 
     def _mac(self, record: dict) -> str:
-        body = json.dumps({k: record[k] for k in sorted(record) if k != "mac"}, sort_keys=True)
-        return hmac.new(self._key, body.encode(), hashlib.sha256).hexdigest()
+        body = dict(record)
+        body.pop("mac", None)
+        # hmac.digest: the one-shot C path of the same HMAC-SHA256 as hmac.new(...).hexdigest()
+        return hmac.digest(self._key, json.dumps(body, sort_keys=True).encode(), "sha256").hex()
 
     def _path(self, key: str) -> Path:
         return self.dir / key[:2] / f"{key}.json"
+
+    def _file(self, key: str) -> str:
+        """:meth:`_path` as a string (a warm run looks up thousands: pathlib costs more than
+        reading the file)."""
+        return os.path.join(self._dirname, key[:2], key + ".json")
 
     def lookup(self, text: str, solver: str, version: str, timeout: float,
                **budget) -> dict | None:
@@ -154,9 +162,10 @@ class ProofCache:
             return None
         expected = key_fields(text, solver, version, timeout, **budget)
         key = _digest(expected)
-        path = self._path(key)
+        path = self._file(key)
         try:
-            record = json.loads(path.read_text())
+            with open(path, "rb") as fh:
+                record = json.loads(fh.read())
         except FileNotFoundError:
             self.stats.misses += 1
             return None
