@@ -86,3 +86,141 @@ def test_json_report_of_a_run_with_the_plan_archive(tmp_path, parses):
     doc = json.loads(out.read_text())
     assert [(e["index"], e["status"]) for e in doc["entries"]] == [(0, "proved"), (1, "proved")]
     assert len(parses) == 1
+
+
+# ───────────────────────────── the proof cache's lookup ─────────────────────────────
+# The lookup reads the entry with a plain open() and computes the HMAC with hmac.digest: the
+# same checks as before, each shown here to still refuse a tampered or mismatched entry.
+
+import hashlib
+import hmac
+
+from dl.arith import z3bridge
+from dl.arith.cache import ProofCache, key_fields
+
+ASK = ("x^2 >= 0", "z3", "4.x/bridge-test", 10.0)
+
+
+@pytest.fixture
+def stored(tmp_path):
+    """A cache with one valid answer (for ASK, rlimit 7) and its file."""
+    cache = ProofCache(tmp_path / "answers", key=b"k" * 32)
+    cache.store(*ASK, 0.5, "valid", rlimit=7)
+    (path,) = (tmp_path / "answers").glob("*/*.json")
+    assert cache.lookup(*ASK, rlimit=7) == {"status": "valid", "counterexample": {}}
+    return cache, path
+
+
+def test_the_mac_is_the_hmac_sha256_of_the_sorted_record(stored):
+    """The faster MAC is the same HMAC-SHA256 (entries written before still check)."""
+    cache, path = stored
+    rec = json.loads(path.read_text())
+    body = json.dumps({k: rec[k] for k in sorted(rec) if k != "mac"}, sort_keys=True)
+    assert rec["mac"] == hmac.new(b"k" * 32, body.encode(), hashlib.sha256).hexdigest()
+    assert cache._mac(rec) == rec["mac"]
+    assert cache._file(rec["key"]) == str(cache._path(rec["key"]))
+
+
+def _rewrite(path, **changes):
+    rec = json.loads(path.read_text())
+    rec.update(changes)
+    path.write_text(json.dumps(rec))            # the MAC is not recomputed
+
+
+@pytest.mark.parametrize("edit", [
+    {"status": "invalid"}, {"counterexample": {"x": "1"}}, {"obligation": "x^2 >= 1"},
+    {"version": "0"}, {"solver": "cvc5"}, {"timeout": 20.0}, {"rlimit": 8}, {"format": 1},
+    {"key": "0" * 64}, {"mac": "0" * 64}, {"seconds": 0.25},
+])
+def test_an_edited_entry_is_refused(stored, edit):
+    cache, path = stored
+    _rewrite(path, **edit)
+    assert cache.lookup(*ASK, rlimit=7) is None
+    assert cache.stats.rejected == [str(path)]
+
+
+@pytest.mark.parametrize("garbage", [b"", b"{", b"[]", b"\xff\xfe\x00", b'"valid"'])
+def test_a_damaged_entry_is_refused(stored, garbage):
+    cache, path = stored
+    path.write_bytes(garbage)
+    assert cache.lookup(*ASK, rlimit=7) is None
+    assert cache.stats.rejected == [str(path)]
+
+
+def test_an_entry_signed_with_another_key_is_refused(stored, tmp_path):
+    cache, path = stored
+    other = ProofCache(tmp_path / "answers", key=b"o" * 32)
+    assert other.lookup(*ASK, rlimit=7) is None and other.stats.rejected == [str(path)]
+
+
+@pytest.mark.parametrize("ask", [
+    dict(text="x^2 >= 1"), dict(version="other"), dict(timeout=5.0), dict(rlimit=8),
+    dict(solver="cvc5"),
+])
+def test_another_question_is_a_miss(stored, ask):
+    """A valid answer stands only for exactly its question: any other field is a miss."""
+    cache, _ = stored
+    args = dict(zip(("text", "solver", "version", "timeout"), ASK), rlimit=7)
+    args.update(ask)
+    assert cache.lookup(**args) is None
+    assert cache.stats.rejected == [] and cache.stats.misses == 1
+
+
+def test_the_same_entry_under_another_question_is_refused(stored):
+    """An honest entry copied to the file name of another question fails the key check."""
+    cache, path = stored
+    other = ProofCache.key_for("x^2 >= 1", *ASK[1:], rlimit=7)
+    target = cache._path(other)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(path.read_bytes())
+    assert cache.lookup("x^2 >= 1", *ASK[1:], rlimit=7) is None
+    assert cache.stats.rejected == [str(target)]
+    assert key_fields(*ASK, rlimit=7)["obligation"] == "x^2 >= 0"
+
+
+# ───────────────────────────── divisor guards ─────────────────────────────
+# guard_divisors keeps each formula's divisors (a warm run walks the same context formulas
+# thousands of times); the guards must be exactly those of a fresh walk.
+
+from dl.parse import parse_formula
+
+
+def _fresh(text):
+    return parse_formula(text)          # a new object each time (equal, not identical)
+
+
+def _reference_guard(hyps, goals):
+    """guard_divisors as written before the divisors were kept: a fresh walk of each formula."""
+    from dl.syntax import Cmp, Imply, Number, conj, disj
+    divs = {}
+    for f in [*hyps, *goals]:
+        for d in z3bridge.divisors(f):
+            divs.setdefault(d, None)
+    guards = [Cmp("!=", d, Number(0)) for d in divs
+              if not (isinstance(d, Number) and d.value != 0)]
+    body = conj([*guards, disj(goals)]) if guards else disj(goals)
+    return Imply(conj(hyps), body) if hyps else body
+
+
+@pytest.mark.parametrize("hyps, goal", [
+    (["y != 0", "x/y > 1/(x - 1) + 1/y", "z = 1/(x - 1) + 1/y + 2/3"], "x > 0 | 1/z > w/(z*y)"),
+    ([], "a/b + c/d + e/(b*d) > 0"),
+    (["x > 0"], "x + 1 > 0"),
+])
+def test_kept_divisors_give_the_guards_of_a_fresh_walk(hyps, goal):
+    for _ in range(3):          # the first ask fills the table, the others read it
+        got = z3bridge.guard_divisors([_fresh(h) for h in hyps], [_fresh(goal)])
+        assert got == _reference_guard([_fresh(h) for h in hyps], [_fresh(goal)])
+
+
+def test_a_formula_with_a_bound_divisor_is_refused_every_time():
+    f = "\\forall y (y > 0 -> x/y > 0)"
+    for _ in range(2):
+        with pytest.raises(z3bridge.Unsupported):
+            z3bridge.guard_divisors([], [_fresh(f)])
+
+
+def test_a_formula_without_divisions_adds_no_guard_on_the_second_ask():
+    f = _fresh("x > 0 -> x + 1 > 0")
+    assert z3bridge.guard_divisors([], [f]) == f == z3bridge.guard_divisors([], [_fresh(
+        "x > 0 -> x + 1 > 0")])

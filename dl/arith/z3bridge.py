@@ -170,11 +170,30 @@ def guard_divisors(hypotheses: list[Formula], goals: list[Formula]) -> Formula:
     from dl.syntax import disj
     divs: dict[Term, None] = {}                 # ordered: guards in order of appearance
     for f in [*hypotheses, *goals]:
-        for d in divisors(f):
+        for d in _divisors_of(f):
             divs.setdefault(d, None)
     guards = [Cmp("!=", d, Number(0)) for d in divs if not _nonzero_literal(d)]
     body = conj([*guards, disj(goals)]) if guards else disj(goals)
     return Imply(conj(hypotheses), body) if hypotheses else body
+
+
+# A proof asks about the same context formulas again and again (a warm ``--all``: 13,427
+# divisor walks of 715 distinct formulas), so each formula's divisors are kept.  ``divisors``
+# is a function of the formula's structure alone, and the key is the formula itself (equal
+# exactly when structurally equal), so a kept list is the list the walk would give.  A formula
+# whose walk raises is not kept (it raises again).  Cleared when large: memory stays bounded.
+_DIVISORS: dict[Formula, tuple[Term, ...]] = {}
+_DIVISORS_MAX = 20_000
+
+
+def _divisors_of(f: Formula) -> tuple[Term, ...]:
+    found = _DIVISORS.get(f)
+    if found is None:
+        found = tuple(divisors(f))
+        if len(_DIVISORS) >= _DIVISORS_MAX:
+            _DIVISORS.clear()
+        _DIVISORS[f] = found
+    return found
 
 
 def _nonzero_literal(d: Term) -> bool:
