@@ -208,9 +208,19 @@ def _reference_guard(hyps, goals):
     (["x > 0"], "x + 1 > 0"),
 ])
 def test_kept_divisors_give_the_guards_of_a_fresh_walk(hyps, goal):
+    same = [_fresh(h) for h in hyps], [_fresh(goal)]
     for _ in range(3):          # the first ask fills the table, the others read it
-        got = z3bridge.guard_divisors([_fresh(h) for h in hyps], [_fresh(goal)])
-        assert got == _reference_guard([_fresh(h) for h in hyps], [_fresh(goal)])
+        assert z3bridge.guard_divisors(*same) == _reference_guard(*same)
+        fresh = [_fresh(h) for h in hyps], [_fresh(goal)]      # equal, not the same objects
+        assert z3bridge.guard_divisors(*fresh) == _reference_guard(*same)
+
+
+def test_a_kept_entry_is_never_read_for_another_formula_at_the_same_address(monkeypatch):
+    """Kept by id: an entry whose formula is not the very object asked about is not used."""
+    f = _fresh("x/y > 0")
+    g = _fresh("a/b + c/d > 0")
+    monkeypatch.setitem(z3bridge._DIVISORS, id(g), (f, tuple(z3bridge.divisors(f))))
+    assert [str(d) for d in z3bridge._divisors_of(g)] == ["b", "d"]
 
 
 def test_a_formula_with_a_bound_divisor_is_refused_every_time():

@@ -178,21 +178,24 @@ def guard_divisors(hypotheses: list[Formula], goals: list[Formula]) -> Formula:
 
 
 # A proof asks about the same context formulas again and again (a warm ``--all``: 13,427
-# divisor walks of 715 distinct formulas), so each formula's divisors are kept.  ``divisors``
-# is a function of the formula's structure alone, and the key is the formula itself (equal
-# exactly when structurally equal), so a kept list is the list the walk would give.  A formula
-# whose walk raises is not kept (it raises again).  Cleared when large: memory stays bounded.
-_DIVISORS: dict[Formula, tuple[Term, ...]] = {}
-_DIVISORS_MAX = 20_000
+# divisor walks of 1,749 formula objects), so each formula object's divisors are kept.
+# ``divisors`` is a function of the formula's structure alone and nodes are immutable, so a
+# kept list is the list the walk would give.  Kept by identity, not by equality: a dict keyed
+# by formulas would compare an equal but distinct formula node by node, as dear as the walk.
+# The entry holds the formula, so its id is not reused while kept; a formula whose walk raises
+# is not kept (it raises again).  Cleared when large: memory stays bounded.
+_DIVISORS: dict[int, tuple[Formula, tuple[Term, ...]]] = {}
+_DIVISORS_MAX = 4096
 
 
 def _divisors_of(f: Formula) -> tuple[Term, ...]:
-    found = _DIVISORS.get(f)
-    if found is None:
-        found = tuple(divisors(f))
-        if len(_DIVISORS) >= _DIVISORS_MAX:
-            _DIVISORS.clear()
-        _DIVISORS[f] = found
+    kept = _DIVISORS.get(id(f))
+    if kept is not None and kept[0] is f:
+        return kept[1]
+    found = tuple(divisors(f))
+    if len(_DIVISORS) >= _DIVISORS_MAX:
+        _DIVISORS.clear()
+    _DIVISORS[id(f)] = (f, found)
     return found
 
 
