@@ -112,7 +112,7 @@ R_t = "((maxLV-FV0)*t+B*t^2/2)"
 
 
 def _lemma(s: ProofSession, g: int, fact: str, label: str, using: list[str]) -> int:
-    ante = s.sequent(g).ante
+    ante = frozenset(s.sequent(g).ante)    # a set: `in` a tuple compares fact by fact
     present = [u for u in (formula(x) for x in using) if u in ante]
     return lemma(s, g, fact, label, using=present)
 

@@ -204,7 +204,7 @@ def _f(f: Formula | str) -> Formula:
 def _lemma(s: ProofSession, g: int, fact: Formula | str, label: str, using: list) -> int:
     """A lemma from those of the ``using`` facts that are in the context: in a mutated model
     that lacks one, the lemma stays open, right where the mutation bites."""
-    ante = s.sequent(g).ante
+    ante = frozenset(s.sequent(g).ante)    # a set: `in` a tuple compares fact by fact
     return lemma(s, g, _f(fact), label, using=[u for u in map(_f, using) if u in ante])
 
 
