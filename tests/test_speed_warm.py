@@ -89,8 +89,9 @@ def test_json_report_of_a_run_with_the_plan_archive(tmp_path, parses):
 
 
 # ───────────────────────────── the proof cache's lookup ─────────────────────────────
-# The lookup reads the entry with a plain open() and computes the HMAC with hmac.digest: the
-# same checks as before, each shown here to still refuse a tampered or mismatched entry.
+# The lookup reads the entry with a plain open() and a string path and builds the HMAC body
+# without a sorted copy: the same checks as before, each shown here to still refuse a tampered
+# or mismatched entry.
 
 import hashlib
 import hmac
