@@ -235,3 +235,28 @@ def test_a_formula_without_divisions_adds_no_guard_on_the_second_ask():
     f = _fresh("x > 0 -> x + 1 > 0")
     assert z3bridge.guard_divisors([], [f]) == f == z3bridge.guard_divisors([], [_fresh(
         "x > 0 -> x + 1 > 0")])
+
+
+def test_an_entry_larger_than_one_read_is_read_whole(stored):
+    """Entries are read in 64 KiB pieces: a long obligation's entry still checks (and a
+    truncated one does not)."""
+    cache, _ = stored
+    long_text = " & ".join(f"x{i}^2 >= 0" for i in range(20_000))
+    cache.store(long_text, *ASK[1:], 0.5, "valid", rlimit=7)
+    path = cache._path(ProofCache.key_for(long_text, *ASK[1:], rlimit=7))
+    assert path.stat().st_size > 3 * (1 << 16)
+    assert cache.lookup(long_text, *ASK[1:], rlimit=7) == {"status": "valid",
+                                                          "counterexample": {}}
+    path.write_bytes(path.read_bytes()[: 1 << 16])
+    assert cache.lookup(long_text, *ASK[1:], rlimit=7) is None
+    assert cache.stats.rejected == [str(path)]
+
+
+def test_a_missing_entry_is_a_miss_and_an_unreadable_one_is_refused(stored):
+    cache, path = stored
+    path.unlink()
+    assert cache.lookup(*ASK, rlimit=7) is None
+    assert cache.stats.rejected == [] and cache.stats.misses == 1
+    path.mkdir()                                   # a directory where the entry was
+    assert cache.lookup(*ASK, rlimit=7) is None
+    assert cache.stats.rejected == [str(path)]
