@@ -233,6 +233,8 @@ def _rule_counts(args: list[str]) -> dict[str, int]:
 
 
 def fig_warm() -> None:
+    compiled = os.environ.get("PYTHONDONTWRITEBYTECODE") and \
+        not (ROOT / "dl" / "__pycache__").is_dir()
     with tempfile.TemporaryDirectory() as tmp:
         args = ["verify", "-q", "--all", "--cache", str(Path(tmp) / "c")]
         cmd = [PY, str(ROOT / "cli.py"), *args]
@@ -241,9 +243,23 @@ def fig_warm() -> None:
         counts = _rule_counts(args)          # a third, warm run, counted (not timed)
     top = ", ".join(f"{r} {n}" for r, n in sorted(counts.items(), key=lambda kv: -kv[1])[:4])
     print(f"verify --all: cold {cold:6.2f} s, warm {warm:6.2f} s, ratio {warm / cold:4.2f}  "
-          f"(goal <= 0.15); peak memory cold {rss:6.1f} MB  ({load()})")
+          f"(goal <= 0.15){', dl compiled from source (no __pycache__)' if compiled else ''}; "
+          f"peak memory cold {rss:6.1f} MB  ({load()})")
     print(f"verify --all, warm: {sum(counts.values())} kernel rule applications ({top})  "
           f"({load()})")
+    if compiled:
+        # as an installed dl runs (see fig_startup): compiling dl from source is the same
+        # 0.1-0.2 s in both runs, a larger share of the warm one
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        subprocess.run([PY, "-m", "compileall", "-q", str(ROOT / "dl"), str(ROOT / "proofs"),
+                        str(ROOT / "cli.py")], env=env, check=True, stdout=subprocess.DEVNULL)
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [PY, str(ROOT / "cli.py"), "verify", "-q", "--all", "--cache",
+                   str(Path(tmp) / "c")]
+            cold, _ = _run_rss(cmd, env=env)
+            warm, _ = _run_rss(cmd, env=env)
+        print(f"verify --all with bytecode caches: cold {cold:6.2f} s, warm {warm:6.2f} s, "
+              f"ratio {warm / cold:4.2f}  (goal <= 0.15; {load()})")
 
 
 def loop_formula(n: int):
