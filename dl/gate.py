@@ -5,6 +5,7 @@ different processes, and the report keeps the input order.
 """
 from __future__ import annotations
 
+import gc
 import hashlib
 import os
 from dataclasses import dataclass
@@ -150,6 +151,33 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
     file is read again; a file missing from it is read by its item (as without it)."""
     results: dict[int, EntryResult] = {}
     archives = archives or {}
+    saved_gc = gc.get_threshold()
+    gc.set_threshold(*_RUN_GC_THRESHOLD)      # workers forked below inherit it
+    try:
+        _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, progress,
+                   fallback, falsify_dir, recheck, archives)
+    finally:
+        gc.set_threshold(*saved_gc)
+    # regroup by file, in plan order
+    files: dict[str, FileResult] = {}
+    for item in items:
+        fr = files.setdefault(item.model, FileResult(item.model, []))
+        fr.entries.append(results[item.index])
+    return errors + list(files.values())
+
+
+# A proof allocates millions of small immutable syntax nodes and tuples, nearly none in a
+# reference cycle, and keeps most of them (the proof's steps hold them): with Python's default
+# threshold (a young-generation collection every 700 allocations) the collector walked that
+# heap 338 times in a warm ``dl verify --all``, 0.1-0.25 s of CPU (5 % of its instructions,
+# callgrind), for garbage that reference counting frees anyway.  Collections every 50,000
+# allocations: 4 in the same run, the same peak memory (51 MB warm, 104-105 MB --no-cache).
+# Only the collector's schedule changes; restored after the run.
+_RUN_GC_THRESHOLD = (50_000, 20, 20)
+
+
+def _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, progress,
+               fallback, falsify_dir, recheck, archives) -> None:
     if jobs <= 1 or len(items) <= 1:
         from dl.arith import z3bridge
         saved = (z3bridge.settings.cache, z3bridge.settings.dump_dir)
@@ -180,12 +208,6 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
                 results[item.index] = futures[item.index].result()
                 if on_entry:
                     on_entry(n, len(items), item)
-    # regroup by file, in plan order
-    files: dict[str, FileResult] = {}
-    for item in items:
-        fr = files.setdefault(item.model, FileResult(item.model, []))
-        fr.entries.append(results[item.index])
-    return errors + list(files.values())
 
 
 # ───────────────────────────── reports ─────────────────────────────

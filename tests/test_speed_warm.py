@@ -260,3 +260,42 @@ def test_a_missing_entry_is_a_miss_and_an_unreadable_one_is_refused(stored):
     path.mkdir()                                   # a directory where the entry was
     assert cache.lookup(*ASK, rlimit=7) is None
     assert cache.stats.rejected == [str(path)]
+
+
+# ───────────────────────────── the collector's schedule ─────────────────────────────
+
+import gc
+
+
+@pytest.fixture
+def default_gc():
+    """Python's default schedule, whatever an earlier test left (then put back)."""
+    saved = gc.get_threshold()
+    gc.set_threshold(700, 10, 10)
+    yield
+    gc.set_threshold(*saved)
+
+
+def test_the_run_collects_less_often_and_restores_the_schedule(tmp_path, default_gc):
+    path = tmp_path / "two.kyx"
+    path.write_text(TWO)
+    before = gc.get_threshold()
+    seen = []
+    results = gate.run(*gate.plan([str(path)]),
+                       on_entry=lambda n, total, item: seen.append(gc.get_threshold()))
+    assert [e.status for e in results[0].entries] == ["proved", "proved"]
+    assert seen == [gate._RUN_GC_THRESHOLD] * 2
+    assert gc.get_threshold() == before
+
+
+def test_the_schedule_is_restored_when_the_run_fails(tmp_path, monkeypatch, default_gc):
+    path = tmp_path / "two.kyx"
+    path.write_text(TWO)
+    before = gc.get_threshold()
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("a proof script that does not import")
+    monkeypatch.setattr(gate, "_run_item", boom)
+    with pytest.raises(RuntimeError):
+        gate.run(*gate.plan([str(path)]))
+    assert gc.get_threshold() == before
