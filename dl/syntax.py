@@ -750,23 +750,32 @@ def _key(value):
 
 
 def _hash_node(root: Expr) -> int:
-    """Hash ``root`` bottom-up with an explicit stack; every node's hash is kept in its slot."""
-    stack = [root]
+    """Hash ``root`` bottom-up with an explicit stack; every node's hash is kept in its slot.
+
+    A node's slot is read once per edge into it, when it is pushed, and never again on the
+    way back up (``done``: the nodes this walk hashed): reading a slot that was never set
+    costs CPython an ``AttributeError`` message, and re-reading every node's and its
+    children's slots had made that 7 % of a warm ``dl verify --all``.  A node pushed twice
+    (shared by two parents) is expanded by whichever entry comes first; the other finds it
+    in ``done`` — each parent is hashed after every child it pushed."""
+    stack: list = [(root, None)]
+    done: set[int] = set()
     while stack:
-        e = stack[-1]
-        if getattr(e, "_hash", None) is not None:
-            stack.pop()
+        e, values = stack.pop()
+        if values is not None:                    # every child is hashed now
+            _set(e, "_hash", hash((type(e).__name__, *map(_key, values))))
+            done.add(id(e))
+            continue
+        if id(e) in done:
             continue
         values = [getattr(e, f) for f in type(e)._compared]
+        stack.append((e, values))
         kids: list = []
         for v in values:
             _child_nodes(v, kids)
-        pending = [k for k in kids if getattr(k, "_hash", None) is None]
-        if pending:
-            stack += pending
-            continue
-        stack.pop()
-        _set(e, "_hash", hash((type(e).__name__, *map(_key, values))))
+        for k in kids:
+            if id(k) not in done and getattr(k, "_hash", None) is None:
+                stack.append((k, None))
     return root._hash
 
 

@@ -299,3 +299,47 @@ def test_the_schedule_is_restored_when_the_run_fails(tmp_path, monkeypatch, defa
     with pytest.raises(RuntimeError):
         gate.run(*gate.plan([str(path)]))
     assert gc.get_threshold() == before
+
+
+# ───────────────────────────── hashing syntax nodes ─────────────────────────────
+# _hash_node reads each node's hash slot once per edge (an unset slot costs an AttributeError
+# message); the hashes must be exactly those of the definition, shared subtrees included.
+
+from dl import syntax as _syntax
+from dl.syntax import And as _And, Cmp as _Cmp, Not as _Not, Number as _Num, Plus as _Plus
+from dl.syntax import Var as _Var
+
+
+def _reference_hash(e):
+    """The definition: hash((class name, *fields)), children by their own hash, recursively."""
+    def key(v):
+        if isinstance(v, _syntax.Expr):
+            return _reference_hash(v)
+        if type(v) is tuple:
+            return tuple(key(x) for x in v)
+        return v
+    return hash((type(e).__name__, *[key(getattr(e, f)) for f in type(e)._compared]))
+
+
+def _fresh_nodes():
+    c = _Cmp("<", _Var("x"), _Num(1))
+    shared = _Plus(_Var("y"), _Var("y"))
+    dag = _Var("z")
+    for _ in range(12):
+        dag = _Plus(dag, dag)                  # 12 levels, each node shared by both fields
+    return [
+        _And(c, _Not(c)),                      # c reached again below a sibling parent
+        _And(_Not(c), c),
+        _And(_Cmp("=", shared, _Num(0)), _Not(_Cmp("=", _Num(0), shared))),
+        _Cmp(">=", dag, _Num(0)),
+        parse_formula("\\forall x (x > 0 -> [{x' = -x & x >= 0}] x >= 0) & f(a, g(b)) <= 1/3"),
+    ]
+
+
+@pytest.mark.parametrize("n", range(5))
+def test_node_hashes_are_those_of_the_definition(n):
+    reference = _reference_hash(_fresh_nodes()[n])     # on separate, unhashed nodes
+    node = _fresh_nodes()[n]
+    assert hash(node) == reference
+    assert hash(node) == reference                       # the kept hash, read back
+    assert node == _fresh_nodes()[n]
