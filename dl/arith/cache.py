@@ -129,6 +129,20 @@ def _read_key(path: Path) -> bytes | None:
     return None
 
 
+def _read_bytes(path: str) -> bytes:
+    """The file's bytes by ``os.open``/``os.read``: ``open()`` adds a buffered reader, an
+    ``isatty`` and two ``fstat`` calls, about 60 against 21 us per entry measured (a warm
+    ``--all`` reads 1,129 entries)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        chunks = [os.read(fd, 1 << 16)]
+        while chunks[-1]:
+            chunks.append(os.read(fd, 1 << 16))
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
+
+
 class ProofCache:
     """Answers in ``directory`` (default: the user's answers folder), authenticated with the
     user's key — never with anything found in ``directory``.  ``read=False`` (``--recheck``)
@@ -138,6 +152,7 @@ class ProofCache:
                  key: bytes | None = None):
         self.dir = Path(directory) if directory is not None else default_answers_dir()
         self.dir.mkdir(parents=True, exist_ok=True)
+        self._dirname = os.fspath(self.dir)
         self.read = read
         self.stats = CacheStats()
         self._key = key if key is not None else load_user_key()
@@ -147,11 +162,20 @@ class ProofCache:
         return _digest(key_fields(text, solver, version, timeout, **budget))
 
     def _mac(self, record: dict) -> str:
-        body = json.dumps({k: record[k] for k in sorted(record) if k != "mac"}, sort_keys=True)
-        return hmac.new(self._key, body.encode(), hashlib.sha256).hexdigest()
+        body = dict(record)             # (json.dumps sorts the keys; no sorted copy needed)
+        body.pop("mac", None)
+        # hashlib.sha256, not the name "sha256": a name is looked up in OpenSSL on every call
+        # (hmac.digest(..., "sha256") measured twice as dear as this)
+        return hmac.new(self._key, json.dumps(body, sort_keys=True).encode(),
+                        hashlib.sha256).hexdigest()
 
     def _path(self, key: str) -> Path:
         return self.dir / key[:2] / f"{key}.json"
+
+    def _file(self, key: str) -> str:
+        """:meth:`_path` as a string (a warm run looks up thousands: pathlib costs more than
+        reading the file)."""
+        return os.path.join(self._dirname, key[:2], key + ".json")
 
     def lookup(self, text: str, solver: str, version: str, timeout: float,
                **budget) -> dict | None:
@@ -162,9 +186,9 @@ class ProofCache:
             return None
         expected = key_fields(text, solver, version, timeout, **budget)
         key = _digest(expected)
-        path = self._path(key)
+        path = self._file(key)
         try:
-            record = json.loads(path.read_text())
+            record = json.loads(_read_bytes(path))
         except FileNotFoundError:
             self.stats.misses += 1
             return None
