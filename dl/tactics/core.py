@@ -75,6 +75,11 @@ class ProofSession:
         self.notes: dict[int, str] = {}        # why a goal was left open
         self.progress = progress               # callable(str) or None
         self.rule_log: list[RuleApplication] = []        # every rule applied, for explain
+        # auto's questions (dl.tactics.questions): how deep inside ``auto`` the session is
+        # (outside it, e.g. a proof script's own steps, every question is asked as written),
+        # and the questions that did not come back valid here, by (sequent, timeout)
+        self.in_auto = 0
+        self.not_valid: dict[tuple[Sequent, float], tuple[z3bridge.OracleAnswer, str]] = {}
 
     # ── goals ──
     def goals(self) -> list[int]:
@@ -132,13 +137,25 @@ class ProofSession:
         self.labels[gid] = f"{base} › {part}" if base else part
 
     # ── arithmetic ──
-    def qe(self, gid: int, label: str | None = None, record: bool = True) -> bool:
+    def qe(self, gid: int, label: str | None = None, record: bool = True,
+           remember: bool = False) -> bool:
         """Close ``gid`` by real arithmetic if the oracle proves it; otherwise leave it open
-        and record why.  Returns whether it closed."""
+        and record why.  Returns whether it closed.
+
+        With ``remember`` (auto's questions only), a sequent whose question did not come back
+        valid earlier in this session with the same timeout is not asked again: what it
+        answered is recorded again.  The budget that decides is z3's
+        deterministic resource limit, so asking again could only repeat the answer; an
+        answer stopped by the wall-clock cap depends on the machine and is not remembered."""
         name = label or self.label(gid) or "arithmetic"
         if self.progress:
             self.progress(name)
         seq = self.sequent(gid)
+        key = (seq, self.timeout) if remember else None
+        if remember and key in self.not_valid:
+            ans, text = self.not_valid[key]
+            self._not_proved(gid, name, ans, ans.seconds, text, record)
+            return False
         start = time.perf_counter()
         try:
             self.apply(gid, "qe", self.timeout, detail="z3")
@@ -147,13 +164,10 @@ class ProofSession:
             seconds = time.perf_counter() - start
             if isinstance(cause, ArithmeticNotProved):
                 ans = cause.answer
-                status = "refuted" if ans.status == "invalid" else "open"
-                reason = ans.reason if ans.status != "invalid" else "the obligation is false"
-                if record:
-                    self.obligations.append(Obligation(name, status, ans.seconds, reason,
-                                                       dict(ans.counterexample),
-                                                       _obligation_text(seq)))
-                self.notes[gid] = _describe(ans)
+                text = _obligation_text(seq) if record or remember else ""
+                if remember and not _machine_dependent(ans):
+                    self.not_valid[key] = (ans, text)
+                self._not_proved(gid, name, ans, ans.seconds, text, record)
             else:
                 if record:
                     self.obligations.append(Obligation(name, "open", seconds, str(exc)))
@@ -165,6 +179,16 @@ class ProofSession:
             self.obligations.append(Obligation(name, "proved", cert.seconds, note,
                                                formula=str(cert.obligation)))
         return True
+
+    def _not_proved(self, gid: int, name: str, ans: z3bridge.OracleAnswer, seconds: float,
+                    text: str, record: bool) -> None:
+        """Record a question that did not come back valid, and note why on its goal."""
+        if record:
+            status = "refuted" if ans.status == "invalid" else "open"
+            reason = ans.reason if ans.status != "invalid" else "the obligation is false"
+            self.obligations.append(Obligation(name, status, seconds, reason,
+                                               dict(ans.counterexample), text))
+        self.notes[gid] = _describe(ans)
 
     def leave_open(self, gid: int, reason: str) -> None:
         self.notes[gid] = reason
@@ -201,6 +225,15 @@ def _describe(ans: z3bridge.OracleAnswer) -> str:
         cx = ", ".join(f"{k}={v}" for k, v in ans.counterexample.items())
         return f"counterexample to this obligation: {cx}" if cx else "the obligation is false"
     return ans.reason
+
+
+def _machine_dependent(ans: z3bridge.OracleAnswer) -> bool:
+    """Might asking again answer otherwise?  Only when the wall-clock cap stopped z3 (the one
+    outcome that depends on the machine's load, see :mod:`dl.arith.z3bridge`) or z3 raised
+    an error (e.g. interrupted); the resource limit, an unsupported formula and a checked
+    counterexample are the same every time."""
+    return ans.status == "unknown" and ("wall-clock cap" in ans.reason
+                                        or ans.reason.startswith("z3 error"))
 
 
 def _obligation_text(seq: Sequent) -> str:
