@@ -17,6 +17,7 @@ from dl.syntax import (
     Formula, Imply, Loop, Minus, Not, Number, ODE, Or, Test, Var, conj,
 )
 from dl.tactics.core import ProofSession, TacticFailed
+from dl.tactics.questions import ask
 
 MAX_STEPS = 20000
 
@@ -25,16 +26,20 @@ def auto(session: ProofSession, gid: int | None = None) -> None:
     """Prove goal ``gid`` (default: every open goal) as far as possible."""
     work = [gid] if gid is not None else session.goals()
     steps = 0
-    while work:
-        g = work.pop()
-        if not session.is_open(g):
-            continue
-        steps += 1
-        if steps > MAX_STEPS:
-            session.leave_open(g, "auto gave up: too many steps")
-            continue
-        new = _step(session, g)
-        work.extend(reversed(new))
+    session.in_auto += 1           # auto's way of asking questions (dl.tactics.questions)
+    try:
+        while work:
+            g = work.pop()
+            if not session.is_open(g):
+                continue
+            steps += 1
+            if steps > MAX_STEPS:
+                session.leave_open(g, "auto gave up: too many steps")
+                continue
+            new = _step(session, g)
+            work.extend(reversed(new))
+    finally:
+        session.in_auto -= 1
 
 
 def _short(f: Formula, limit: int = 48) -> str:
@@ -75,7 +80,7 @@ def _step(session: ProofSession, g: int) -> list[int]:
                 session.leave_open(g, "diamond modalities <a>P are not proved by auto")
                 return []
     # only first-order formulas are left that matter: real arithmetic
-    session.qe(g)
+    ask(session, g)
     return []
 
 
@@ -550,7 +555,7 @@ def prove_ode_invariant(session: ProofSession, g: int, pos: int,
             continue
     if explain_by_dW:
         (h,) = session.apply(g, "dW", pos, labels=["dW: the cuts do not imply the postcondition"])
-        session.qe(h)
+        ask(session, h)
         return
     _explain_failure(session, g, pos, c, ode)
 
@@ -558,7 +563,7 @@ def prove_ode_invariant(session: ProofSession, g: int, pos: int,
 def _close(session: ProofSession, goals, labels=None) -> None:
     """Each goal must close by arithmetic; record the obligations."""
     for h in goals:
-        if not session.qe(h):
+        if not ask(session, h):
             raise TacticFailed(session.notes.get(h, "arithmetic failed"))
 
 
@@ -638,10 +643,10 @@ def _explain_failure(session, g, pos, c, ode) -> None:
         init, step = session.apply(g, "dI", pos, labels=["dI init", "dI step"], detail=str(c))
     except TacticFailed:
         (h,) = session.apply(g, "dW", pos, labels=["dW"])
-        session.qe(h)
+        ask(session, h)
         return
-    session.qe(init)
-    if not session.qe(step) and session.obligations:
+    ask(session, init)
+    if not ask(session, step) and session.obligations:
         rec = session.obligations[-1]
         derivs = _lie_text(c, ode)
         note = session.notes.get(step, "")

@@ -1,0 +1,155 @@
+"""How ``auto`` asks its arithmetic questions: fewer of them, and smaller.
+
+Every question z3 is asked costs a fresh z3 context (a few milliseconds: contexts stay fresh
+on purpose, see :mod:`dl.arith.z3bridge`), and the translation of every fact of the sequent.
+Many of ``auto``'s questions need neither, so :func:`ask` tries, in order:
+
+1. the kernel's cheap closing rules — ``close`` (a succedent formula is an antecedent
+   formula, or a conjunct of one: ``weaken`` to the two, ``andL`` down to it), ``close_true``
+   and ``close_false`` — which settle the goal without z3;
+2. the question weakened (kernel rule ``weaken``) to the first-order facts that share
+   variables, transitively, with the succedent: the k-th cut over an ODE carries every fact
+   before it, most of them about other variables.  Only a *valid* answer of the weakened
+   question is used (it proves the full goal, by weakening); otherwise
+3. the full question, which alone may refute the goal: an unrelated contradictory fact can
+   be what makes a goal valid, so an ``invalid`` answer of the weakened question says nothing
+   about the full one.
+
+A question that did not come back valid is remembered for the rest of the session
+(:meth:`ProofSession.qe` with ``remember``): ``auto`` rolls attempts back and tries again,
+and the same sequent with the same budget gets the same answer.
+
+All of this applies only while ``auto`` runs (``session.in_auto``); outside it — a proof
+script's own steps, which also call auto's ODE methods — every question is asked exactly as
+written, so a script's obligations stay the same.  Every step goes through the kernel: a
+heuristic here can only change which valid questions z3 is asked, never what is proved.
+"""
+from __future__ import annotations
+
+from dl.semantics import free_vars, is_first_order
+from dl.syntax import And, FalseF, Formula, TrueF
+from dl.tactics.core import ProofSession, TacticFailed
+
+#: switches, for tests and measurements (``bench/speed.py``); both on in auto
+CHEAP_RULES = True
+WEAKEN = True
+
+
+def ask(session: ProofSession, g: int, label: str | None = None) -> bool:
+    """Close goal ``g`` by arithmetic the way ``auto`` does (see the module docstring);
+    returns whether it closed.  What did not close is recorded and noted as by
+    :meth:`ProofSession.qe`."""
+    if not session.in_auto:
+        return session.qe(g, label)
+    if CHEAP_RULES and close_cheaply(session, g):
+        return True
+    seq = session.sequent(g)
+    if WEAKEN and (seq, session.timeout) not in session.not_valid:
+        kept = relevant_facts(seq)
+        if kept is not None:
+            try:
+                with session.attempt():
+                    (h,) = session.apply(g, "weaken", *kept,
+                                         detail="the facts that share variables with the goal")
+                    if not session.qe(h, label, remember=True):
+                        raise TacticFailed("the weakened question is not valid")
+                return True
+            except TacticFailed:
+                pass        # rolled back: the full question decides (and alone may refute)
+    return session.qe(g, label, remember=True)
+
+
+# ───────────────────────────── 1. without z3 ─────────────────────────────
+
+def close_cheaply(session: ProofSession, g: int) -> bool:
+    """Close ``g`` by ``close_true``, ``close_false`` or ``close`` (after ``weaken`` and
+    ``andL`` when the formula is a conjunct of an antecedent formula), if one applies."""
+    seq = session.sequent(g)
+    for j, f in enumerate(seq.succ):
+        if isinstance(f, TrueF):
+            session.apply(g, "close_true", j + 1)
+            return True
+    for i, f in enumerate(seq.ante):
+        if isinstance(f, FalseF):
+            session.apply(g, "close_false", -(i + 1))
+            return True
+    where = {f: i for i, f in reversed(list(enumerate(seq.ante)))}   # the first position
+    for j, f in enumerate(seq.succ):
+        if f in where:
+            session.apply(g, "close", -(where[f] + 1), j + 1)
+            return True
+    targets = {f: j for j, f in enumerate(seq.succ)}
+    for i, f in enumerate(seq.ante):
+        if isinstance(f, And):
+            found = _conjunct_path(f, targets)
+            if found is not None:
+                target, path = found
+                _close_conjunct(session, g, i, target, targets.get(target), path)
+                return True
+    return False
+
+
+def _conjunct_path(f: And, targets: dict[Formula, int]) -> tuple[Formula, str] | None:
+    """The first conjunct of ``f`` (a leaf or inner node of its tree of ``And``) that is
+    ``false`` or among ``targets``, with the path to it ("l"/"r" per ``And``), or None."""
+    stack = [(f, "")]
+    while stack:
+        x, path = stack.pop()
+        if isinstance(x, FalseF) or (path and x in targets):
+            return x, path
+        if isinstance(x, And):
+            stack.append((x.right, path + "r"))
+            stack.append((x.left, path + "l"))
+    return None
+
+
+def _close_conjunct(session: ProofSession, g: int, i: int, target: Formula,
+                    j: int | None, path: str) -> None:
+    """``g`` has ``target`` (succedent position ``j + 1``, or ``false`` when ``j`` is None)
+    as the conjunct at ``path`` of antecedent formula ``i``: weaken to those two, take the
+    conjunction apart along the path by ``andL``, and close."""
+    (g,) = session.apply(g, "weaken", (-(i + 1),), () if j is None else (j + 1,),
+                         detail="a conjunct of an antecedent formula")
+    k = 0                       # 0-based antecedent position of the conjunction being opened
+    for step in path:
+        (g,) = session.apply(g, "andL", -(k + 1))   # its left at k, its right at k + 1
+        k += step == "r"
+    if j is None:
+        session.apply(g, "close_false", -(k + 1))
+    else:
+        session.apply(g, "close", -(k + 1), 1)
+
+
+# ───────────────────────────── 2. smaller ─────────────────────────────
+
+def relevant_facts(seq) -> tuple[tuple[int, ...], tuple[int, ...]] | None:
+    """``(antecedent positions, succedent positions)`` for ``weaken``: the first-order
+    succedent formulas and the first-order antecedent facts connected to them by shared
+    free variables (transitively), and every fact with no free variable (``1 > 2`` could be
+    what closes the goal).  None when that would drop no first-order fact (the weakened
+    question would be the full one: ``qe`` ignores the other formulas anyway) or when no
+    succedent formula is first-order (only the antecedent could close the goal then)."""
+    succ = [j for j, f in enumerate(seq.succ) if is_first_order(f)]
+    if not succ:
+        return None
+    ante = [i for i, f in enumerate(seq.ante) if is_first_order(f)]
+    fvs = {i: free_vars(seq.ante[i]) for i in ante}
+    by_var: dict[str, list[int]] = {}
+    for i in ante:
+        for v in fvs[i]:
+            by_var.setdefault(v, []).append(i)
+    seen: set[str] = set()
+    for j in succ:
+        seen |= free_vars(seq.succ[j])
+    todo = list(seen)
+    kept = {i for i in ante if not fvs[i]}
+    while todo:
+        for i in by_var.get(todo.pop(), ()):
+            if i not in kept:
+                kept.add(i)
+                new = fvs[i] - seen
+                seen |= new
+                todo.extend(new)
+    if len(kept) == len(ante):
+        return None
+    return (tuple(-(i + 1) for i in sorted(kept)), tuple(j + 1 for j in succ))
