@@ -30,9 +30,10 @@ from dl.semantics import free_vars, is_first_order
 from dl.syntax import And, FalseF, Formula, TrueF
 from dl.tactics.core import ProofSession, TacticFailed
 
-#: switches, for tests and measurements (``bench/speed.py``); both on in auto
+#: switches, for tests and measurements; all on in auto
 CHEAP_RULES = True
 WEAKEN = True
+REMEMBER = True
 
 
 def ask(session: ProofSession, g: int, label: str | None = None) -> bool:
@@ -51,12 +52,12 @@ def ask(session: ProofSession, g: int, label: str | None = None) -> bool:
                 with session.attempt():
                     (h,) = session.apply(g, "weaken", *kept,
                                          detail="the facts that share variables with the goal")
-                    if not session.qe(h, label, remember=True):
+                    if not session.qe(h, label, remember=REMEMBER):
                         raise TacticFailed("the weakened question is not valid")
                 return True
             except TacticFailed:
                 pass        # rolled back: the full question decides (and alone may refute)
-    return session.qe(g, label, remember=True)
+    return session.qe(g, label, remember=REMEMBER)
 
 
 # ───────────────────────────── 1. without z3 ─────────────────────────────
@@ -90,16 +91,20 @@ def close_cheaply(session: ProofSession, g: int) -> bool:
 
 
 def _conjunct_path(f: And, targets: dict[Formula, int]) -> tuple[Formula, str] | None:
-    """The first conjunct of ``f`` (a leaf or inner node of its tree of ``And``) that is
-    ``false`` or among ``targets``, with the path to it ("l"/"r" per ``And``), or None."""
-    stack = [(f, "")]
-    while stack:
-        x, path = stack.pop()
-        if isinstance(x, FalseF) or (path and x in targets):
-            return x, path
-        if isinstance(x, And):
-            stack.append((x.right, path + "r"))
-            stack.append((x.left, path + "l"))
+    """The shallowest conjunct of ``f`` (a leaf or inner node of its tree of ``And``) that is
+    ``false`` or among ``targets``, with the path to it ("l"/"r" per ``And``), or None.
+    Breadth first: a differential cut's domain ``((Q & C1) & C2) & C3`` holds the newest cut
+    at the top, and a depth-first walk would go down the whole chain of older ones first."""
+    level = [(f, "")]
+    while level:
+        deeper = []
+        for x, path in level:
+            for child, step in ((x.left, "l"), (x.right, "r")):
+                if isinstance(child, FalseF) or child in targets:
+                    return child, path + step
+                if isinstance(child, And):
+                    deeper.append((child, path + step))
+        level = deeper
     return None
 
 
