@@ -26,8 +26,12 @@ heuristic here can only change which valid questions z3 is asked, never what is 
 """
 from __future__ import annotations
 
+from itertools import repeat
+
 from dl.semantics import free_vars, is_first_order
-from dl.syntax import And, FalseF, Formula, TrueF
+from dl.syntax import (
+    And, Apply, Divide, Exists, Expr, FalseF, Forall, Formula, Power, PredApply, Times, TrueF,
+)
 from dl.tactics.core import ProofSession, TacticFailed
 
 #: switches, for tests and measurements; all on in auto
@@ -131,9 +135,10 @@ def relevant_facts(seq) -> tuple[tuple[int, ...], tuple[int, ...]] | None:
     """``(antecedent positions, succedent positions)`` for ``weaken``: the first-order
     succedent formulas and the first-order antecedent facts connected to them by shared
     free variables (transitively), and every fact with no free variable (``1 > 2`` could be
-    what closes the goal).  None when that would drop no first-order fact (the weakened
-    question would be the full one: ``qe`` ignores the other formulas anyway) or when no
-    succedent formula is first-order (only the antecedent could close the goal then)."""
+    what closes the goal).  None when no succedent formula is first-order (only the
+    antecedent could close the goal then), or when the facts it would drop are all linear
+    (:func:`_nonlinear`; none dropped: the weakened question would be the full one, as
+    ``qe`` ignores the formulas that are not first-order anyway)."""
     succ = [j for j, f in enumerate(seq.succ) if is_first_order(f)]
     if not succ:
         return None
@@ -155,6 +160,30 @@ def relevant_facts(seq) -> tuple[tuple[int, ...], tuple[int, ...]] | None:
                 new = fvs[i] - seen
                 seen |= new
                 todo.extend(new)
-    if len(kept) == len(ante):
+    dropped = [i for i in ante if i not in kept]
+    if not any(_nonlinear(seq.ante[i]) for i in dropped):
         return None
     return (tuple(-(i + 1) for i in sorted(kept)), tuple(j + 1 for j in succ))
+
+
+def _nonlinear(f: Formula) -> bool:
+    """Does ``f`` hold what makes z3's real arithmetic dear: a product or power of variables,
+    a division by one, ``abs``/``min``/``max``, an uninterpreted symbol or a quantifier?
+
+    Only then is weakening worth a second question.  Measured on the pinned corpus
+    (``bench/speed.py``'s set): dropping unrelated *linear* facts saved z3 almost nothing,
+    while each weakened question that was not valid cost a whole question more (a fresh
+    context, several milliseconds); dropping a few unrelated *nonlinear* facts made
+    questions of seconds several times faster (``models/open/intermediate_turn_bound_chase``)."""
+    stack = [f]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, (Apply, PredApply, Forall, Exists)):
+            return True
+        if isinstance(x, Times) and free_vars(x.left) and free_vars(x.right):
+            return True
+        if isinstance(x, (Power, Divide)) and free_vars(x.left if isinstance(x, Power)
+                                                       else x.right):
+            return True
+        stack.extend(v for v in map(getattr, repeat(x), x._compared) if isinstance(v, Expr))
+    return False
