@@ -24,22 +24,26 @@ MAX_STEPS = 20000
 
 def auto(session: ProofSession, gid: int | None = None) -> None:
     """Prove goal ``gid`` (default: every open goal) as far as possible."""
-    work = [gid] if gid is not None else session.goals()
-    steps = 0
     session.in_auto += 1           # auto's way of asking questions (dl.tactics.questions)
     try:
-        while work:
-            g = work.pop()
-            if not session.is_open(g):
-                continue
-            steps += 1
-            if steps > MAX_STEPS:
-                session.leave_open(g, "auto gave up: too many steps")
-                continue
-            new = _step(session, g)
-            work.extend(reversed(new))
+        _auto(session, gid)
     finally:
         session.in_auto -= 1
+
+
+def _auto(session: ProofSession, gid: int | None) -> None:
+    work = [gid] if gid is not None else session.goals()
+    steps = 0
+    while work:
+        g = work.pop()
+        if not session.is_open(g):
+            continue
+        steps += 1
+        if steps > MAX_STEPS:
+            session.leave_open(g, "auto gave up: too many steps")
+            continue
+        new = _step(session, g)
+        work.extend(reversed(new))
 
 
 def _short(f: Formula, limit: int = 48) -> str:
