@@ -8,9 +8,9 @@ Many of ``auto``'s questions need neither, so :func:`ask` tries, in order:
    formula, or a conjunct of one: ``weaken`` to the two, ``andL`` down to it), ``close_true``
    and ``close_false`` — which settle the goal without z3;
 2. the question weakened (kernel rule ``weaken``) to the first-order facts that share
-   variables, transitively, with the succedent: the k-th cut over an ODE carries every fact
-   before it, most of them about other variables.  Only a *valid* answer of the weakened
-   question is used (it proves the full goal, by weakening); otherwise
+   variables, transitively, with the succedent, when a fact it drops is nonlinear (what z3
+   pays for; see :func:`_nonlinear`).  Only a *valid* answer of the weakened question is
+   used (it proves the full goal, by weakening); otherwise
 3. the full question, which alone may refute the goal: an unrelated contradictory fact can
    be what makes a goal valid, so an ``invalid`` answer of the weakened question says nothing
    about the full one.
@@ -170,11 +170,15 @@ def _nonlinear(f: Formula) -> bool:
     """Does ``f`` hold what makes z3's real arithmetic dear: a product or power of variables,
     a division by one, ``abs``/``min``/``max``, an uninterpreted symbol or a quantifier?
 
-    Only then is weakening worth a second question.  Measured on the pinned corpus
-    (``bench/speed.py``'s set): dropping unrelated *linear* facts saved z3 almost nothing,
-    while each weakened question that was not valid cost a whole question more (a fresh
-    context, several milliseconds); dropping a few unrelated *nonlinear* facts made
-    questions of seconds several times faster (``models/open/intermediate_turn_bound_chase``)."""
+    Only then is weakening worth the risk of a second question.  Measured over every archive
+    that ``tests/statuses.json`` pins (same verdicts in each case): weakening every question
+    asked 13644 questions against 12956 without it, and was slower on most files — an
+    unrelated *linear* fact costs z3 little, while each weakened question that is not valid
+    costs a whole question more (a fresh context, several milliseconds); but dropping four
+    unrelated *nonlinear* facts makes the largest questions of
+    ``models/open/intermediate_turn_bound_chase.kyx`` (seconds each) much cheaper: weakening
+    only where a dropped fact is nonlinear asked 13343 questions, and z3 worked 136 million
+    resource units on that model against 162 million without weakening."""
     stack = [f]
     while stack:
         x = stack.pop()
