@@ -137,6 +137,21 @@ def test_closed_by_the_kernels_cheap_rules(ante, succ):
     assert replay(goal, s.provable.steps).proved
 
 
+@pytest.mark.parametrize("ante,succ", [
+    (["x/x = 1 | x/x != 1"], ["x/x = 1 | x/x != 1"]),       # qe refuses: 1/0 is unspecified
+    (["1/x > 0"], ["y > 0", "true"]),
+    (["y > 0", "false"], ["f(1/x) > 0"]),                  # a division inside an argument
+])
+def test_not_closed_without_z3_where_a_division_needs_its_guard(ante, succ):
+    s = ProofSession(S(ante, succ))
+    assert not questions.close_cheaply(s, 0)
+    assert s.provable.steps == ()
+    # a nonzero number is a harmless divisor, and so is one the antecedent says is nonzero
+    assert questions.close_cheaply(ProofSession(S(["x/2 > 0"], ["x/2 > 0"])), 0)
+    assert questions.close_cheaply(ProofSession(S(["T > 0", "x/T > 0"], ["x/T > 0"])), 0)
+    assert not questions.close_cheaply(ProofSession(S(["T >= 0", "x/T > 0"], ["x/T > 0"])), 0)
+
+
 def test_not_closed_by_the_cheap_rules_when_nothing_matches():
     s = ProofSession(S(["x > 1", "a > 0 & b > 0"], ["x > 0"]))
     assert not questions.close_cheaply(s, 0)

@@ -28,9 +28,11 @@ from __future__ import annotations
 
 from itertools import repeat
 
+from dl.arith import z3bridge
 from dl.semantics import free_vars, is_first_order
 from dl.syntax import (
-    And, Apply, Divide, Exists, Expr, FalseF, Forall, Formula, Power, PredApply, Times, TrueF,
+    And, Apply, Cmp, Divide, Exists, Expr, FalseF, Forall, Formula, Number, Power, PredApply,
+    Times, TrueF,
 )
 from dl.tactics.core import ProofSession, TacticFailed
 
@@ -70,6 +72,8 @@ def close_cheaply(session: ProofSession, g: int) -> bool:
     """Close ``g`` by ``close_true``, ``close_false`` or ``close`` (after ``weaken`` and
     ``andL`` when the formula is a conjunct of an antecedent formula), if one applies."""
     seq = session.sequent(g)
+    if not _guards_hold(seq):
+        return False            # qe's division guards might refuse it: z3 decides
     for j, f in enumerate(seq.succ):
         if isinstance(f, TrueF):
             session.apply(g, "close_true", j + 1)
@@ -92,6 +96,54 @@ def close_cheaply(session: ProofSession, g: int) -> bool:
                 _close_conjunct(session, g, i, target, targets.get(target), path)
                 return True
     return False
+
+
+# Memo by node identity (the node is kept, so that its id is not reused): the formulas of
+# one question are mostly those of the question before.  Bounded; only a cache.
+_DIVISORS: dict[int, tuple[Formula, tuple | None]] = {}
+
+
+def _divisors(f: Formula) -> tuple | None:
+    """The divisors of the first-order formula ``f`` (none for other formulas, which ``qe``
+    ignores), or None when ``qe`` could not guard them (a quantified divisor)."""
+    hit = _DIVISORS.get(id(f))
+    if hit is not None and hit[0] is f:
+        return hit[1]
+    try:
+        found = tuple(z3bridge.divisors(f)) if is_first_order(f) else ()
+    except z3bridge.Unsupported:
+        found = None
+    if len(_DIVISORS) > 100_000:
+        _DIVISORS.clear()
+    _DIVISORS[id(f)] = (f, found)
+    return found
+
+
+def _guards_hold(seq) -> bool:
+    """Would ``qe``'s division guards hold at a glance?  ``qe`` asks z3 to prove every
+    divisor of the sequent nonzero under the antecedent (``z3bridge.guard_divisors``), so
+    ``x/x = 1 | x/x != 1`` is not proved.  The cheap rules close a goal only where each
+    divisor is a nonzero number or an antecedent fact says it is nonzero (``T > 0`` for
+    ``x/T``): they never close a goal that ``qe`` would refuse for its guards."""
+    divs = []
+    for f in seq.ante + seq.succ:
+        found = _divisors(f)
+        if found is None:
+            return False
+        divs.extend(found)
+    if not divs:
+        return True
+    nonzero = set()
+    for h in seq.ante:
+        if isinstance(h, Cmp) and h.op in ("<", ">", "!="):
+            if h.right == _ZERO:
+                nonzero.add(h.left)
+            elif h.left == _ZERO:
+                nonzero.add(h.right)
+    return all(d in nonzero or (isinstance(d, Number) and d.value) for d in divs)
+
+
+_ZERO = Number(0)
 
 
 def _conjunct_path(f: And, targets: dict[Formula, int]) -> tuple[Formula, str] | None:
