@@ -150,6 +150,12 @@ def test_not_closed_without_z3_where_a_division_needs_its_guard(ante, succ):
     assert questions.close_cheaply(ProofSession(S(["x/2 > 0"], ["x/2 > 0"])), 0)
     assert questions.close_cheaply(ProofSession(S(["T > 0", "x/T > 0"], ["x/T > 0"])), 0)
     assert not questions.close_cheaply(ProofSession(S(["T >= 0", "x/T > 0"], ["x/T > 0"])), 0)
+    assert questions.close_cheaply(ProofSession(S(["A > 0", "B > 0", "x/(2*(A+B)) > 0"],
+                                                  ["x/(2*(A+B)) > 0"])), 0)
+    assert questions.close_cheaply(ProofSession(S(["A < 0", "B != 0", "x/(-A*B^2*2) > 0"],
+                                                  ["x/(-A*B^2*2) > 0"])), 0) is False  # B^2: no
+    assert not questions.close_cheaply(ProofSession(S(["A > 0", "x/(A-1) > 0"],
+                                                      ["x/(A-1) > 0"])), 0)
 
 
 def test_not_closed_by_the_cheap_rules_when_nothing_matches():

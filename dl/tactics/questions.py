@@ -31,8 +31,8 @@ from itertools import repeat
 from dl.arith import z3bridge
 from dl.semantics import free_vars, is_first_order
 from dl.syntax import (
-    And, Apply, Cmp, Divide, Exists, Expr, FalseF, Forall, Formula, Number, Power, PredApply,
-    Times, TrueF,
+    And, Apply, Cmp, Divide, Exists, Expr, FalseF, Forall, Formula, Neg, Number, Plus, Power,
+    PredApply, Times, TrueF,
 )
 from dl.tactics.core import ProofSession, TacticFailed
 
@@ -123,8 +123,9 @@ def _guards_hold(seq) -> bool:
     """Would ``qe``'s division guards hold at a glance?  ``qe`` asks z3 to prove every
     divisor of the sequent nonzero under the antecedent (``z3bridge.guard_divisors``), so
     ``x/x = 1 | x/x != 1`` is not proved.  The cheap rules close a goal only where each
-    divisor is a nonzero number or an antecedent fact says it is nonzero (``T > 0`` for
-    ``x/T``): they never close a goal that ``qe`` would refuse for its guards."""
+    divisor is nonzero by the antecedent's sign facts at a glance (``x/T`` with ``T > 0``,
+    ``x/(2*(A+B))`` with ``A > 0`` and ``B > 0``): they never close a goal that ``qe`` would
+    refuse for its guards."""
     divs = []
     for f in seq.ante + seq.succ:
         found = _divisors(f)
@@ -133,17 +134,44 @@ def _guards_hold(seq) -> bool:
         divs.extend(found)
     if not divs:
         return True
-    nonzero = set()
+    positive, nonzero = set(), set()
     for h in seq.ante:
         if isinstance(h, Cmp) and h.op in ("<", ">", "!="):
             if h.right == _ZERO:
-                nonzero.add(h.left)
+                (positive if h.op == ">" else nonzero).add(h.left)
             elif h.left == _ZERO:
-                nonzero.add(h.right)
-    return all(d in nonzero or (isinstance(d, Number) and d.value) for d in divs)
+                (positive if h.op == "<" else nonzero).add(h.right)
+    return all(_nonzero(d, positive, nonzero) for d in divs)
 
 
 _ZERO = Number(0)
+
+
+def _positive(t, positive: set) -> bool:
+    """``t > 0`` follows from the facts ``p > 0`` (``p`` in ``positive``) by the signs of
+    sums, products, quotients and powers of positive terms."""
+    if isinstance(t, Number):
+        return t.value > 0
+    if t in positive:
+        return True
+    if isinstance(t, (Plus, Times, Divide)):
+        return _positive(t.left, positive) and _positive(t.right, positive)
+    if isinstance(t, Power):
+        return _positive(t.left, positive)
+    return False
+
+
+def _nonzero(t, positive: set, nonzero: set) -> bool:
+    """``t != 0`` follows from the facts (a positive term, a product of nonzero ones)."""
+    if isinstance(t, Number):
+        return t.value != 0
+    if t in nonzero or _positive(t, positive):
+        return True
+    if isinstance(t, Times):
+        return _nonzero(t.left, positive, nonzero) and _nonzero(t.right, positive, nonzero)
+    if isinstance(t, Neg):
+        return _nonzero(t.arg, positive, nonzero)
+    return False
 
 
 def _conjunct_path(f: And, targets: dict[Formula, int]) -> tuple[Formula, str] | None:
