@@ -17,12 +17,21 @@ from dl.syntax import (
     Formula, Imply, Loop, Minus, Not, Number, ODE, Or, Test, Var, conj,
 )
 from dl.tactics.core import ProofSession, TacticFailed
+from dl.tactics.questions import ask
 
 MAX_STEPS = 20000
 
 
 def auto(session: ProofSession, gid: int | None = None) -> None:
     """Prove goal ``gid`` (default: every open goal) as far as possible."""
+    session.in_auto += 1           # auto's way of asking questions (dl.tactics.questions)
+    try:
+        _auto(session, gid)
+    finally:
+        session.in_auto -= 1
+
+
+def _auto(session: ProofSession, gid: int | None) -> None:
     work = [gid] if gid is not None else session.goals()
     steps = 0
     while work:
@@ -75,7 +84,7 @@ def _step(session: ProofSession, g: int) -> list[int]:
                 session.leave_open(g, "diamond modalities <a>P are not proved by auto")
                 return []
     # only first-order formulas are left that matter: real arithmetic
-    session.qe(g)
+    ask(session, g)
     return []
 
 
@@ -550,7 +559,7 @@ def prove_ode_invariant(session: ProofSession, g: int, pos: int,
             continue
     if explain_by_dW:
         (h,) = session.apply(g, "dW", pos, labels=["dW: the cuts do not imply the postcondition"])
-        session.qe(h)
+        ask(session, h)
         return
     _explain_failure(session, g, pos, c, ode)
 
@@ -558,7 +567,7 @@ def prove_ode_invariant(session: ProofSession, g: int, pos: int,
 def _close(session: ProofSession, goals, labels=None) -> None:
     """Each goal must close by arithmetic; record the obligations."""
     for h in goals:
-        if not session.qe(h):
+        if not ask(session, h):
             raise TacticFailed(session.notes.get(h, "arithmetic failed"))
 
 
@@ -638,10 +647,10 @@ def _explain_failure(session, g, pos, c, ode) -> None:
         init, step = session.apply(g, "dI", pos, labels=["dI init", "dI step"], detail=str(c))
     except TacticFailed:
         (h,) = session.apply(g, "dW", pos, labels=["dW"])
-        session.qe(h)
+        ask(session, h)
         return
-    session.qe(init)
-    if not session.qe(step) and session.obligations:
+    ask(session, init)
+    if not ask(session, step) and session.obligations:
         rec = session.obligations[-1]
         derivs = _lie_text(c, ode)
         note = session.notes.get(step, "")
