@@ -16,7 +16,7 @@ from dl.pipeline.results import EntryResult
 from dl.printer import pretty
 from dl.semantics import is_first_order
 from dl.syntax import Formula
-from dl.tactics.core import Obligation, ProofSession
+from dl.tactics.core import FALSE_OBLIGATION, Obligation, ProofSession
 
 
 class RECHECK:
@@ -67,8 +67,10 @@ def verdict(name: str, problem: Formula, session: ProofSession, seconds: float,
         if o.status == "refuted":     # an obligation being false does not refute the entry
             o.status = "open"
             if o.counterexample and "counterexample" not in o.reason:
-                o.reason = (o.reason + "; " if o.reason and o.reason != "the obligation is false"
-                            else "") + f"counterexample to this obligation: {_cx(o)}"
+                asked = "the question asked" if o.reason.startswith(FALSE_OBLIGATION + " as") \
+                    else "this obligation"
+                o.reason = (o.reason + "; " if o.reason and o.reason != FALSE_OBLIGATION
+                            else "") + f"counterexample to {asked}: {_cx(o)}"
     if failing:
         o = failing[0]
         msg = f"{o.label or 'arithmetic'}: {o.reason}"

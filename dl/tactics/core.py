@@ -208,7 +208,7 @@ class ProofSession:
         """Record a question that did not come back valid, and note why on its goal."""
         if record:
             status = "refuted" if ans.status == "invalid" else "open"
-            reason = ans.reason if ans.status != "invalid" else "the obligation is false"
+            reason = ans.reason if ans.status != "invalid" else _false(self.sequent(gid))
             self.obligations.append(Obligation(name, status, seconds, reason,
                                                dict(ans.counterexample), text))
         self.notes[gid] = _describe(ans)
@@ -241,6 +241,22 @@ class ProofSession:
 
     def open_goals(self) -> list[OpenGoal]:
         return [OpenGoal(self.label(g), self.notes.get(g, "not proved")) for g in self._ids]
+
+
+FALSE_OBLIGATION = "the obligation is false"
+
+
+def _false(seq: Sequent) -> str:
+    """Why an obligation is not proved when z3 found its question false.  QE asks only the
+    first-order formulas of the goal; when it left some out, what is false is the question,
+    not (necessarily) the goal: ``⊢ (x)' = x'`` is true, and QE asked ``false``."""
+    from dl.semantics import is_first_order
+    left_out = sum(not is_first_order(f) for f in (*seq.ante, *seq.succ))
+    if not left_out:
+        return FALSE_OBLIGATION
+    return (f"{FALSE_OBLIGATION} as asked: z3 was asked its first-order part, without the "
+            f"{left_out} formula{'s' if left_out > 1 else ''} that "
+            f"{'are' if left_out > 1 else 'is'} not first-order real arithmetic")
 
 
 def _describe(ans: z3bridge.OracleAnswer) -> str:
