@@ -676,8 +676,8 @@ class ODE(Program):
         if not eqs:
             raise SyntaxInvariantError("an ODE needs at least one equation")
         names = [x for x, _ in eqs]
-        dups = sorted({x for x in names if names.count(x) > 1})
-        if dups:
+        if len(set(names)) != len(names):       # (list.count only then: it is quadratic)
+            dups = sorted({x for x in names if names.count(x) > 1})
             raise SyntaxInvariantError(f"ODE variable(s) {', '.join(dups)} appear twice")
         for x, rhs in eqs:
             if type(rhs) not in _TERM_TYPES:
