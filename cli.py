@@ -261,13 +261,14 @@ def cmd_verify(args) -> int:
             return EXIT_USAGE
     try:
         archives: dict = {}         # the plan's parsed files, handed to the run
-        items, errors = gate.plan(targets, archives)
+        contents: dict = {}         # the digests of the bytes parsed, for the plan record
+        items, errors = gate.plan(targets, archives, contents)
         if args.entry:      # before sharding, so every shard's plan record names one plan
             items = [it for it in items if it.entry in args.entry]
             if not items and not errors:
                 print(f"dl verify: no entry named {args.entry[0]!r}", file=sys.stderr)
                 return EXIT_USAGE
-        plan = gate.plan_record(items, args.shard)
+        plan = gate.plan_record(items, args.shard, contents)
         items = gate.shard(items, args.shard)
     except ValueError as exc:
         print(f"dl verify: {exc}", file=sys.stderr)

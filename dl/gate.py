@@ -35,13 +35,15 @@ class WorkItem:
         _set(self, "position", position)
 
 
-def plan(targets: list[str], archives: dict | None = None
+def plan(targets: list[str], archives: dict | None = None, contents: dict | None = None
          ) -> tuple[list[WorkItem], list[FileResult]]:
     """One work item per archive entry, in target order; unreadable files become errors.
 
     ``archives``, if given, receives each file's parsed archive (keyed by the item's
     ``model``): hand it to :func:`run` so the run proves exactly the entries planned (the
-    plan and the run are about the same text) and reads and parses each file once."""
+    plan and the run are about the same text) and reads and parses each file once.
+    ``contents``, if given, receives the digest of each file's bytes as they were parsed:
+    hand it to :func:`plan_record`."""
     items: list[WorkItem] = []
     errors: list[FileResult] = []
     planned: set[Path] = set()
@@ -50,7 +52,7 @@ def plan(targets: list[str], archives: dict | None = None
         if model.resolve() in planned:      # one file named twice (as a name and a path)
             continue
         planned.add(model.resolve())
-        archive, failed = read_archive(_shown(model))
+        archive, failed = read_archive(_shown(model), contents)
         if failed is not None:
             errors.append(failed)
             continue
@@ -78,25 +80,30 @@ def shard(items: list[WorkItem], spec: str | None) -> list[WorkItem]:
     return [it for it in items if it.index % n == k - 1]
 
 
-def plan_record(items: list[WorkItem], spec: str | None) -> dict:
+def plan_record(items: list[WorkItem], spec: str | None, contents: dict | None = None) -> dict:
     """What a report says about the plan it is part of (``"plan"`` in the JSON): the shard
     ``[K, N]``, the number of work items in the whole plan, and a digest of their (file,
     position, file content) list.  Every shard of one plan carries the same count and digest,
     so ``dl report merge`` can tell a complete set of shards from one with a shard missing, or
-    from shards run on another version of a file."""
+    from shards run on another version of a file.  ``contents``: :func:`plan`'s digests of the
+    bytes it parsed (else each file is read again here, and could have changed since)."""
     k, n = parse_shard(spec) if spec else (1, 1)
     digest = sha256()
-    contents: dict[str, str] = {}
+    parsed = contents or {}
+    seen: dict[str, str] = {}
     for it in items:
         # the file's content too: shards run on two versions of a file (a CI job re-run
         # after a push) are not one plan — else a shard's "proved" for the old text of an
         # entry would merge into a green report for the new, possibly false, one
-        if it.model not in contents:
-            try:
-                contents[it.model] = sha256(Path(it.model).read_bytes()).hexdigest()
-            except OSError:
-                contents[it.model] = "unreadable"
-        digest.update(f"{it.model}\0{it.position}\0{contents[it.model]}\n".encode("utf-8"))
+        if it.model not in seen:
+            if it.model in parsed:
+                seen[it.model] = parsed[it.model]
+            else:
+                try:
+                    seen[it.model] = sha256(Path(it.model).read_bytes()).hexdigest()
+                except OSError:
+                    seen[it.model] = "unreadable"
+        digest.update(f"{it.model}\0{it.position}\0{seen[it.model]}\n".encode("utf-8"))
     return {"shard": [k, n], "entries": len(items), "digest": digest.hexdigest()}
 
 

@@ -166,14 +166,25 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     return res
 
 
-def read_archive(path: Path | str):
-    """(archive, None) or (None, FileResult with the file's error)."""
+def read_archive(path: Path | str, contents: dict | None = None):
+    """(archive, None) or (None, FileResult with the file's error).
+
+    ``contents``, if given, receives the SHA-256 of the bytes read (keyed by the path as
+    given), so that a plan's digest is of exactly the text that was parsed: a file read twice
+    could change in between."""
+    given = path if isinstance(path, str) else str(path)
     path = Path(path)
     shown = str(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        data = path.read_bytes()
     except OSError as exc:
         return None, FileResult(shown, [], f"{shown}: cannot read: {exc.strerror or exc}")
+    if contents is not None:
+        from dl.digest import sha256
+        contents[given] = sha256(data).hexdigest()
+    try:
+        # what read_text(encoding="utf-8-sig") gives: universal newlines
+        text = data.decode("utf-8-sig").replace("\r\n", "\n").replace("\r", "\n")
     except UnicodeDecodeError as exc:
         return None, FileResult(shown, [], f"{shown}: not UTF-8 text ({exc.reason})")
     try:
