@@ -221,7 +221,7 @@ def test_a_kept_entry_is_never_read_for_another_formula_at_the_same_address(monk
     f = _fresh("x/y > 0")
     g = _fresh("a/b + c/d > 0")
     monkeypatch.setitem(z3bridge._DIVISORS, id(g), (f, tuple(z3bridge.divisors(f))))
-    assert [str(d) for d in z3bridge._divisors_of(g)] == ["b", "d"]
+    assert [str(d) for d in z3bridge.divisors_of(g)] == ["b", "d"]
 
 
 def test_a_formula_with_a_bound_divisor_is_refused_every_time():

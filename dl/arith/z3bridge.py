@@ -180,7 +180,7 @@ def guard_divisors(hypotheses: list[Formula], goals: list[Formula]) -> Formula:
     from dl.syntax import disj
     divs: dict[Term, None] = {}                 # ordered: guards in order of appearance
     for f in [*hypotheses, *goals]:
-        for d in _divisors_of(f):
+        for d in divisors_of(f):
             divs.setdefault(d, None)
     guards = [Cmp("!=", d, Number(0)) for d in divs if not _nonzero_literal(d)]
     body = conj([*guards, disj(goals)]) if guards else disj(goals)
@@ -198,7 +198,8 @@ _DIVISORS: dict[int, tuple[Formula, tuple[Term, ...]]] = {}
 _DIVISORS_MAX = 4096
 
 
-def _divisors_of(f: Formula) -> tuple[Term, ...]:
+def divisors_of(f: Formula) -> tuple[Term, ...]:
+    """:func:`divisors` of ``f``, kept per formula object (see above); raises as it does."""
     kept = _DIVISORS.get(id(f))
     if kept is not None and kept[0] is f:
         return kept[1]

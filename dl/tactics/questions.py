@@ -98,25 +98,16 @@ def close_cheaply(session: ProofSession, g: int) -> bool:
     return False
 
 
-# Memo by node identity (the node is kept, so that its id is not reused): the formulas of
-# one question are mostly those of the question before.  Bounded; only a cache.
-_DIVISORS: dict[int, tuple[Formula, tuple | None]] = {}
-
-
 def _divisors(f: Formula) -> tuple | None:
     """The divisors of the first-order formula ``f`` (none for other formulas, which ``qe``
-    ignores), or None when ``qe`` could not guard them (a quantified divisor)."""
-    hit = _DIVISORS.get(id(f))
-    if hit is not None and hit[0] is f:
-        return hit[1]
+    ignores), or None when ``qe`` could not guard them (a quantified divisor).  The bridge's
+    own memo (:func:`z3bridge.divisors_of`) serves both this check and ``qe``'s guards."""
+    if not is_first_order(f):
+        return ()
     try:
-        found = tuple(z3bridge.divisors(f)) if is_first_order(f) else ()
+        return z3bridge.divisors_of(f)
     except z3bridge.Unsupported:
-        found = None
-    if len(_DIVISORS) > 100_000:
-        _DIVISORS.clear()
-    _DIVISORS[id(f)] = (f, found)
-    return found
+        return None
 
 
 def _guards_hold(seq) -> bool:
