@@ -169,13 +169,13 @@ class ProofCache:
         return hmac.new(self._key, json.dumps(body, sort_keys=True).encode(),
                         hashlib.sha256).hexdigest()
 
-    def _path(self, key: str) -> Path:
-        return self.dir / key[:2] / f"{key}.json"
-
     def _file(self, key: str) -> str:
-        """:meth:`_path` as a string (a warm run looks up thousands: pathlib costs more than
-        reading the file)."""
+        """Where the entry ``key`` is kept, as a string (a warm run looks up thousands:
+        pathlib costs more than reading the file)."""
         return os.path.join(self._dirname, key[:2], key + ".json")
+
+    def _path(self, key: str) -> Path:
+        return Path(self._file(key))
 
     def lookup(self, text: str, solver: str, version: str, timeout: float,
                **budget) -> dict | None:
