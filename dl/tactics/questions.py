@@ -22,7 +22,10 @@ and the same sequent with the same budget gets the same answer.
 All of this applies only while ``auto`` runs (``session.in_auto``); outside it — a proof
 script's own steps, which also call auto's ODE methods — every question is asked exactly as
 written, so a script's obligations stay the same.  Every step goes through the kernel: a
-heuristic here can only change which valid questions z3 is asked, never what is proved.
+heuristic here changes which questions z3 is asked, and a goal closes only by a kernel rule
+(``close``, ``weaken`` then ``qe``, ...) whose side conditions the kernel checks.  It could let
+``auto`` prove a goal the full question would leave open (a weakened question z3 answers
+within its budget); on the pinned corpus no status changed (``tests/test_statuses.py``).
 """
 from __future__ import annotations
 
