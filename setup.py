@@ -17,5 +17,4 @@ setup(
         "dl._bundled.models.open": ["*.kyx", "*.md"],
         "dl.report": ["schema/*.json"],
     },
-    py_modules=["cli"],
 )

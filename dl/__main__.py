@@ -1,7 +1,7 @@
 """``python -m dl ...`` is ``dl ...``."""
 import sys
 
-from cli import main
+from dl.cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-import cli
+import dl.cli as cli
 from dl.arith import z3bridge
 from dl.arith.cache import ProofCache, key_fields, load_user_key, user_cache_home
 

@@ -226,7 +226,7 @@ def test_a_follower_chasing_the_wrong_point_breaks_its_link_only():
 # ───────────────────────────── the command ─────────────────────────────
 
 def test_dl_chain_reports_like_dl_verify(tmp_path, capsys):
-    from cli import main
+    from dl.cli import main
     out = tmp_path / "chain1.kyx"
     report = tmp_path / "r.json"
     code = main(["chain", "1", "-o", str(out), "--json", str(report), "--cache",
@@ -243,7 +243,7 @@ def test_dl_chain_reports_like_dl_verify(tmp_path, capsys):
 
 
 def test_dl_chain_exit_codes(tmp_path, capsys):
-    from cli import main
+    from dl.cli import main
     assert main(["chain", "0"]) == 2
     assert "number of followers" in capsys.readouterr().err
     assert main(["chain", "2", "--mutant", "chase"]) == 2
@@ -253,7 +253,7 @@ def test_dl_chain_exit_codes(tmp_path, capsys):
 
 
 def test_a_generated_chain_can_be_simulated(tmp_path, capsys):
-    from cli import main
+    from dl.cli import main
     path = tmp_path / "chain2.kyx"
     path.write_text(chain_text(2))
     assert main(["simulate", str(path), "--runs", "2", "--steps", "2"]) == 0

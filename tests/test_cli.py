@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-import cli
+import dl.cli as cli
 from conftest import validate_report
 
 ROOT = Path(__file__).resolve().parent.parent

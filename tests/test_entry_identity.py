@@ -11,7 +11,7 @@ from types import SimpleNamespace
 
 import pytest
 
-import cli
+import dl.cli as cli
 import dl.verify
 from conftest import validate_report
 from dl import gate

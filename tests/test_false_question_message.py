@@ -1,7 +1,7 @@
 """QE asks z3 only the first-order formulas of a goal.  When it left some out, a false
 answer is about the question, not the goal: ``(x)' = x'`` is true, QE asked ``false``, and the
 report said "the obligation is false" (noticed by the red team)."""
-import cli
+import dl.cli as cli
 
 
 def _verify(tmp_path, capsys, problem):

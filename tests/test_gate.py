@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import z3
 
-import cli
+import dl.cli as cli
 from conftest import sharing_answers
 from dl import gate
 from dl.arith import z3bridge

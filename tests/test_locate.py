@@ -4,7 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-import cli
+import dl.cli as cli
 from dl.pipeline.locate import all_models, bundled_place, looked_for, project_root, resolve_target
 
 ROOT = Path(__file__).resolve().parent.parent

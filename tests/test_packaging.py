@@ -43,7 +43,7 @@ def _shipped() -> list[str]:
     out = [f"dl/_bundled/models/{p.relative_to(ROOT / 'models').as_posix()}"
            for p in (ROOT / "models").rglob("*") if p.is_file()]
     out += [f"dl/_bundled/proofs/{p.name}" for p in (ROOT / "proofs").glob("*.py")]
-    return sorted(out + ["dl/report/schema/report-v1.json", "dl/__main__.py", "cli.py"])
+    return sorted(out + ["dl/report/schema/report-v1.json", "dl/__main__.py", "dl/cli.py"])
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +67,8 @@ def test_the_wheel_carries_models_proofs_and_schema(wheel):
     assert not missing, missing
     # the top-level folders stay folders of the repository, not top-level packages
     assert not any(n.startswith(("models/", "proofs/")) for n in names)
+    # no top-level module: a user's own cli.py must not be shadowed by ours, nor shadow it
+    assert not [n for n in names if "/" not in n and n.endswith(".py")]
 
 
 def test_the_sdist_carries_models_and_proofs(tmp_path):
@@ -147,8 +149,8 @@ def test_a_fresh_venv_with_only_the_wheel_verifies_intermediate_from_an_empty_di
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env["XDG_CACHE_HOME"] = str(tmp_path / "cache-home")
     # the dl that runs is the wheel's, installed in the venv, not this checkout
-    where = subprocess.run([str(python), "-c", "import dl, cli; print(dl.__file__); "
-                            "print(cli.__file__)"], cwd=empty, env=env,
+    where = subprocess.run([str(python), "-c", "import dl, dl.cli; print(dl.__file__); "
+                            "print(dl.cli.__file__)"], cwd=empty, env=env,
                            capture_output=True, text=True, timeout=600)
     assert where.returncode == 0, where.stderr
     for f in where.stdout.split():
@@ -172,3 +174,8 @@ def test_a_fresh_venv_with_only_the_wheel_verifies_intermediate_from_an_empty_di
     assert json.loads(shipped.stdout) == report_schema()
     # nothing was written into the working directory but the report
     assert sorted(p.name for p in empty.iterdir()) == ["r.json"]
+    # a user's own cli.py in the working directory does not replace dl's command line
+    (empty / "cli.py").write_text("raise SystemExit('the user cli ran')\n")
+    mine = subprocess.run([str(python), "-m", "dl", "--version"], cwd=empty, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert mine.returncode == 0 and "z3 " in mine.stdout, mine.stdout + mine.stderr

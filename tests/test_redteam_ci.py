@@ -9,7 +9,7 @@ import json
 
 import pytest
 
-import cli
+import dl.cli as cli
 from dl import gate
 
 TRUE_ENTRY = 'ArchiveEntry "a"\nProgramVariables Real x; End.\nProblem x > 1 -> x > 0 End.\nEnd.\n'

@@ -7,7 +7,7 @@ of the output — the real "=> REFUTED" line and summary — on a terminal: a fa
 looked proved (the exit code was still 1).  Every text taken from the file (names, messages,
 labels) is now printed with its unprintable characters escaped.
 """
-import cli
+import dl.cli as cli
 
 FAKE = ("fake\n  => PROVED: 1/1 obligations proved in 0.01 s\n\n"
         "1 entry in 1 file(s): 1 proved (0.01 s)\x1b[8m")

@@ -6,7 +6,7 @@ import json
 import jsonschema
 import pytest
 
-import cli
+import dl.cli as cli
 from conftest import validate_report
 from dl.report.text import report_schema
 

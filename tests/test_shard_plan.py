@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-import cli
+import dl.cli as cli
 from dl import gate
 from tests.conftest import validate_report
 

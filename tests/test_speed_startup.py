@@ -28,7 +28,7 @@ End.
 PROBE = """
 import io, sys, contextlib
 sys.path.insert(0, sys.argv[1])
-import cli
+import dl.cli as cli
 out = io.StringIO()
 with contextlib.redirect_stdout(out):
     code = cli.main(sys.argv[2:])

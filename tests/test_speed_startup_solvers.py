@@ -31,7 +31,7 @@ from dl.arith import z3bridge
 made = []
 real = z3bridge._fresh_solver
 z3bridge._fresh_solver = lambda *a: made.append(1) or real(*a)
-import cli
+import dl.cli as cli
 with contextlib.redirect_stdout(io.StringIO()) as out:
     code = cli.main(sys.argv[2:])
 print(json.dumps({"code": code, "out": out.getvalue(), "contexts": len(made),

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-import cli
+import dl.cli as cli
 import dl.verify
 from dl import gate
 

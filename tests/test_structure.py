@@ -48,7 +48,7 @@ def _graph() -> dict[str, set[str]]:
 BELOW_THE_PIPELINE = ("dl.syntax", "dl.semantics", "dl.printer", "dl.kernel", "dl.parse",
                       "dl.arith", "dl.tactics")
 PIPELINE_AND_ABOVE = ("dl.pipeline", "dl.verify", "dl.gate", "dl.report", "dl.export",
-                      "dl.sim.command", "cli")
+                      "dl.sim.command", "dl.cli", "cli")
 
 
 def _under(name: str, prefixes) -> bool:
@@ -72,20 +72,23 @@ def test_kernel_parser_oracle_and_tactics_never_import_the_pipeline():
 
 @pytest.mark.parametrize("layer, above", [
     ("dl.pipeline.locate", ("dl.pipeline.results", "dl.pipeline.verdict", "dl.verify",
-                            "dl.gate", "dl.report", "cli", "dl.tactics", "dl.kernel")),
-    ("dl.pipeline.results", ("dl.pipeline.verdict", "dl.verify", "dl.gate", "dl.report", "cli")),
-    ("dl.pipeline.verdict", ("dl.verify", "dl.gate", "dl.report", "cli", "dl.tactics.auto",
+                            "dl.gate", "dl.report", "dl.cli", "dl.tactics", "dl.kernel")),
+    ("dl.pipeline.results", ("dl.pipeline.verdict", "dl.verify", "dl.gate", "dl.report", "dl.cli")),
+    ("dl.pipeline.verdict", ("dl.verify", "dl.gate", "dl.report", "dl.cli", "dl.tactics.auto",
                              "dl.tactics.bellerophon")),
-    ("dl.verify", ("dl.gate", "dl.report", "dl.export", "cli")),
-    ("dl.report.text", ("dl.verify", "dl.gate", "cli")),
-    ("dl.gate", ("cli",)),
+    ("dl.verify", ("dl.gate", "dl.report", "dl.export", "dl.cli")),
+    ("dl.report.text", ("dl.verify", "dl.gate", "dl.cli")),
+    ("dl.gate", ("dl.cli",)),
 ])
 def test_each_pipeline_step_imports_only_steps_before_it(layer, above):
     assert _violations((layer,), above) == []
 
 
-def test_only_the_entry_point_imports_the_cli():
-    assert sorted(a for a, deps in _graph().items() if "cli" in deps) == ["dl.__main__"]
+def test_only_the_entry_points_import_the_cli():
+    """``dl.cli`` is imported by ``python -m dl`` and the repository's ``cli.py`` only; the
+    top-level ``cli`` module is imported by nothing (the wheel does not ship it)."""
+    assert sorted(a for a, deps in _graph().items() if "dl.cli" in deps) == ["cli", "dl.__main__"]
+    assert sorted(a for a, deps in _graph().items() if "cli" in deps) == []
 
 
 def test_only_the_verdict_step_says_proved():

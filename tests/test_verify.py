@@ -34,7 +34,7 @@ def test_recheck_replays_the_recorded_proof():
 import hashlib  # noqa: E402
 import json  # noqa: E402
 
-import cli  # noqa: E402
+import dl.cli as cli  # noqa: E402
 from conftest import validate_report  # noqa: E402
 from dl.kernel import Sequent  # noqa: E402
 from dl.verify import verify_file  # noqa: E402

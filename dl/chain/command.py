@@ -4,7 +4,7 @@ prove it with the generated compositional proof, and report exactly like ``dl ve
 Exit status as ``dl verify``: 0 proved, 1 some obligation open (or the proof stopped),
 2 usage error or a file that cannot be written.
 
-Wiring (cli.py)::
+Wiring (dl/cli.py)::
 
     from dl.chain.command import add_parser
     add_parser(sub)                       # registers `chain`; dispatch: args.run(args)

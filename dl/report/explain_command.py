@@ -5,7 +5,7 @@ otherwise ``auto``) and renders it with :func:`dl.report.explain.explain`.  Exit
 explained entry proved, 1 some entry not proved (its explanation is still written), 2 usage,
 unreadable file or parse error (``file:line:col: message``, no traceback).
 
-Wiring (cli.py)::
+Wiring (dl/cli.py)::
 
     from dl.report import explain_command
     x = sub.add_parser("explain", help="explain a model and its proof as a proof sketch",

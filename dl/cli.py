@@ -1,0 +1,402 @@
+"""dl — command line of the differential dynamic logic verifier.  Argument parsing only;
+the work is done in ``dl/``.
+
+Exit codes (for CI scripts): 2 if anything is an input error (usage, an unreadable file, a
+file or an entry that does not parse or whose definitions do not expand) — the other entries
+are still verified and reported; else 1 if some entry is open or refuted (or a proof script
+failed); else 0 (every entry proved).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXIT_PROVED, EXIT_NOT_PROVED, EXIT_USAGE = 0, 1, 2
+
+DESCRIPTION = """\
+Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives.
+
+  dl verify intermediate            prove models/intermediate.kyx with proofs/intermediate.py
+  dl verify path/to/model.kyx       prove every entry of an archive (auto, using @invariant)
+  dl verify --all --json out.json   every model in models/, JSON report
+  dl export intermediate            write a self-contained .kyx archive for KeYmaera X
+  dl explain intermediate -o i.html the proof as the paper's proof sketch (HTML page)
+  dl simulate intermediate --plot p.png   run the model numerically, look for violations
+  dl report merge a.json b.json     merge the JSON reports of CI shards
+  python -m dl ...                  the same as dl ...
+
+A model NAME is looked up in the current project first -- the nearest folder, from the
+working directory up, that has a models/ folder: models/NAME.kyx with proofs/NAME.py -- and
+then among the models bundled with the package (the paper's).  A path to a .kyx file is used
+as it is.
+"""
+
+VERIFY_HELP = """\
+TARGET is a model name or a path to a .kyx file.  A name is looked up in the current project
+(the nearest folder, from the working directory up, with a models/ folder: models/NAME.kyx
+and, if present, proofs/NAME.py from the same project), then among the bundled models (the
+paper's, shipped with the package).  A file in a folder named models/ gets its proof script
+from ../proofs/STEM.py.  Proof scripts are Python and run with your rights.  Each entry is proved by its proof script if there is one, otherwise by
+replaying its own Bellerophon tactic (falling back to `auto` when the tactic cannot be run,
+unless --no-fallback), otherwise by `auto`, which uses the @invariant annotations on loops
+and ODEs.
+
+For each entry the outline shows every arithmetic obligation with its label, status and
+z3 time, then one of:
+  proved   every obligation was discharged through the proof kernel;
+  open     some obligation is not proved (which one and why is shown, with a
+           counterexample to that obligation when z3 finds one and it checks exactly);
+  refuted  the statement itself is false: a first-order statement with an exactly
+           checked counterexample, or (with --falsify) a certified run that violates the
+           postcondition (re-run in exact rationals, ODEs solved exactly or enclosed by
+           validated interval arithmetic); a violation seen only in floating point
+           leaves the entry open;
+  error    the entry could not be processed (e.g. an undefined symbol, a parse error
+           of that entry); the file's other entries are still verified.
+A z3 'unknown' or timeout always leaves the obligation open.  Entries are identified by
+their position in the file (#0, #1, ...); each verdict prints the SHA-256 of the expanded
+problem it is about (the JSON report has the problem itself).
+
+The proof cache holds z3 answers in ~/.cache/dl-verify/answers (or $XDG_CACHE_HOME/dl-verify,
+or --cache DIR), authenticated by a key that only ever lives in ~/.cache/dl-verify/key;
+--recheck and --no-cache never read it.
+
+exit status: 2 if any file or entry is an input error (others are still verified), else 1
+if something is open/refuted/failed, else 0 (all proved).
+"""
+
+
+class _LazyParser(argparse.ArgumentParser):
+    """A sub-command's parser whose arguments are added by ``populate`` when it is first used
+    (parsing or help): the arguments of ``explain`` come from the report modules, which take
+    longer to import than all of ``dl --help`` or ``dl verify`` of a small file."""
+
+    def __init__(self, *args, populate=None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._populate = populate
+
+    def _ensure(self) -> None:
+        populate, self._populate = self._populate, None
+        if populate is not None:
+            populate(self)
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._ensure()
+        return super().parse_known_args(args, namespace)
+
+    def format_help(self) -> str:
+        self._ensure()
+        return super().format_help()
+
+    def format_usage(self) -> str:
+        self._ensure()
+        return super().format_usage()
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the versions are looked up only when asked for (importing sympy for
+    its version string cost a second on every start)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
+def _explain_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl.report import explain_command
+    parser.description = explain_command.DESCRIPTION
+    explain_command.add_arguments(parser)
+
+
+def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl.sim import command as sim_command
+    parser.description = sim_command.HELP
+    sim_command.add_arguments(parser)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="dl", description=DESCRIPTION,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action=_VersionAction,
+                   help="print the versions of dl-verify, z3 and sympy (they decide results)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_LazyParser)
+
+    v = sub.add_parser("verify", help="prove models or .kyx archives", description=VERIFY_HELP,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    v.add_argument("targets", nargs="*", metavar="TARGET",
+                   help="model name (e.g. intermediate) or .kyx file")
+    v.add_argument("--all", action="store_true",
+                   help="verify every model in models/*.kyx (models/open/ holds the unsafe or "
+                        "unproved ones and is left out)")
+    v.add_argument("--changed", nargs="?", const="HEAD", metavar="REV",
+                   help="only models/proofs changed since git revision REV (default HEAD)")
+    v.add_argument("--entry", action="append", metavar="NAME",
+                   help="only the entry with this name (repeatable)")
+    v.add_argument("--json", nargs="?", const="-", metavar="OUT",
+                   help="write the JSON report to OUT (default: standard output)")
+    v.add_argument("--junit", metavar="OUT", help="write a JUnit XML report to OUT")
+    v.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="z3 time limit per obligation (default 10)")
+    v.add_argument("--jobs", "-j", type=int, default=1, metavar="N",
+                   help="prove entries in N processes (same results as -j 1)")
+    v.add_argument("--shard", metavar="K/N",
+                   help="only the K-th of N deterministic slices of the entries (CI matrices)")
+    v.add_argument("--cache", metavar="DIR", default=None,
+                   help="where cached z3 answers are kept (default: the user's cache, "
+                        "$XDG_CACHE_HOME/dl-verify/answers or ~/.cache/dl-verify/answers); "
+                        "the key that authenticates them is never read from DIR")
+    v.add_argument("--no-cache", action="store_true", help="do not read or write the proof cache")
+    v.add_argument("--dump-smt", metavar="DIR", help="write every obligation as SMT-LIB to DIR")
+    v.add_argument("--falsify", nargs="?", const="dl-traces", metavar="DIR",
+                   help="simulate entries left open; a violating run that certifies (its "
+                        "choices re-run in exact rational and validated interval arithmetic) "
+                        "makes the entry refuted; a float-only violation leaves it open; "
+                        "either trace is saved in DIR (default dl-traces)")
+    v.add_argument("--recheck", action="store_true",
+                   help="never read the proof cache (every obligation goes to z3), and "
+                        "replay each proof's recorded rule applications through the kernel "
+                        "once more before reporting it proved")
+    v.add_argument("--no-fallback", action="store_true",
+                   help="an entry whose own Bellerophon tactic cannot be replayed is not "
+                        "proved by auto instead")
+    v.add_argument("--quiet", "-q", action="store_true",
+                   help="print only one line per entry and the summary")
+    v.add_argument("--progress", action="store_true",
+                   help="print each obligation to stderr as it is sent to z3")
+
+    rp = sub.add_parser("report", help="merge JSON reports of shards (dl report merge)")
+    rsub = rp.add_subparsers(dest="report_command", metavar="ACTION")
+    m = rsub.add_parser("merge", help="merge JSON reports into one (and optionally JUnit)")
+    m.add_argument("inputs", nargs="+", metavar="REPORT.json")
+    m.add_argument("-o", "--output", metavar="OUT", help="merged JSON (default: stdout)")
+    m.add_argument("--junit", metavar="OUT", help="also write the merged JUnit XML")
+
+    sub.add_parser("simulate", help="simulate a model and look for a violating run",
+                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                   populate=_simulate_arguments)
+
+    sub.add_parser("explain", help="explain a model and its proof as a proof sketch (text/md/html/tex)",
+                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                   populate=_explain_arguments)
+
+    from dl.chain.command import add_parser as add_chain_parser
+    add_chain_parser(sub)
+
+    e = sub.add_parser("export", help="write a self-contained .kyx archive of a model",
+                       description="Write models/NAME.kyx with its annotations and, where the "
+                                   "proof maps onto KeYmaera X tactics, a Bellerophon tactic.")
+    e.add_argument("name", help="model name or .kyx file")
+    e.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:          # argparse already printed usage / help
+        return EXIT_PROVED if exc.code == 0 else EXIT_USAGE
+    if args.command is None:
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        if args.command == "verify":
+            return cmd_verify(args)
+        if args.command == "export":
+            return cmd_export(args)
+        if args.command == "report":
+            return cmd_report(args)
+        if args.command == "explain":
+            from dl.report import explain_command
+            return explain_command.run(args)
+        if args.command == "chain":
+            return args.run(args)
+        if args.command == "simulate":
+            from dl.sim import command as sim_command
+            return sim_command.run(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_NOT_PROVED
+    parser.print_help()
+    return EXIT_USAGE
+
+
+def cmd_verify(args) -> int:
+    from dl import gate
+    from dl.report.text import render_file, shown, summary, to_json
+    from dl.verify import all_models, looked_for, resolve_target
+
+    targets = list(args.targets)
+    if args.all:
+        targets += [m for m in all_models() if m not in targets]
+    if args.changed:
+        try:
+            changed, why = gate.changed_targets(args.changed)
+        except ValueError as exc:
+            print(f"dl verify --changed: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+        print(f"dl verify --changed {args.changed}: {why}", file=sys.stderr)
+        targets += [t for t in changed if t not in targets]
+        if not targets:
+            print("nothing changed: nothing to verify")
+            return EXIT_PROVED
+    if not targets:
+        print("dl verify: name a model or a .kyx file, or use --all (see dl verify --help)",
+              file=sys.stderr)
+        return EXIT_USAGE
+    if args.timeout <= 0 or args.jobs < 1:
+        print("dl verify: --timeout and --jobs must be positive", file=sys.stderr)
+        return EXIT_USAGE
+    for target in targets:
+        model, _ = resolve_target(target)
+        if not model.exists():
+            where = str(model) if model.suffix == ".kyx" and target.endswith(".kyx") \
+                else looked_for(target)
+            print(f"dl verify: no such model or file: {target} (looked for {where})",
+                  file=sys.stderr)
+            return EXIT_USAGE
+    try:
+        archives: dict = {}         # the plan's parsed files, handed to the run
+        contents: dict = {}         # the digests of the bytes parsed, for the plan record
+        items, errors = gate.plan(targets, archives, contents)
+        if args.entry:      # before sharding, so every shard's plan record names one plan
+            items = [it for it in items if it.entry in args.entry]
+            if not items and not errors:
+                print(f"dl verify: no entry named {args.entry[0]!r}", file=sys.stderr)
+                return EXIT_USAGE
+        plan = gate.plan_record(items, args.shard, contents)
+        items = gate.shard(items, args.shard)
+    except ValueError as exc:
+        print(f"dl verify: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+    to_stdout = args.json == "-"
+    progress = (lambda label: print(f"    … {label}", file=sys.stderr, flush=True)) \
+        if args.progress else None
+
+    def on_entry(i, n, item):
+        if not args.quiet and not to_stdout:
+            print(f"[{i + 1}/{n}] {shown(item.model)} #{item.position}: {shown(item.entry)}",
+                  file=sys.stderr,
+                  flush=True)
+
+    cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())
+    try:
+        results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
+                           cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
+                           progress=progress, fallback=not args.no_fallback,
+                           falsify_dir=args.falsify, recheck=args.recheck,
+                           archives=archives)
+    except Exception as exc:  # e.g. a proof script that does not import: report, no traceback
+        print(f"dl verify: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if not to_stdout:
+        for r in results:
+            print(render_file(r, outline=not args.quiet))
+            print()
+    if args.json:
+        text = to_json(results, several=len(results) != 1 or args.all or bool(args.changed),
+                       plan=plan)
+        if to_stdout:
+            print(text)
+        else:
+            with open(args.json, "w", encoding="utf-8") as fh:
+                fh.write(text + "\n")
+    if args.junit:
+        with open(args.junit, "w", encoding="utf-8") as fh:
+            fh.write(gate.junit(results))
+    if not to_stdout:
+        print(summary(results))
+    return exit_code(results)
+
+
+def version_text() -> str:
+    """dl-verify's version and the z3 and sympy versions that decide results."""
+    from importlib import metadata
+    try:
+        mine = metadata.version("dl-verify")
+    except metadata.PackageNotFoundError:
+        from dl import __version__ as mine
+    try:
+        import z3
+        z3v = z3.get_version_string()
+    except ImportError:
+        z3v = "not installed"
+    try:
+        spv = metadata.version("sympy")      # the installed distribution, without importing it
+    except metadata.PackageNotFoundError:
+        spv = "not installed"
+    return f"dl-verify {mine} (z3 {z3v}, sympy {spv})"
+
+
+def exit_code(results) -> int:
+    if any(r.error or any(e.input_error for e in r.entries) for r in results):
+        from dl.report.text import shown
+        for r in results:
+            if r.error:
+                print(shown(r.error), file=sys.stderr)
+        return EXIT_USAGE
+    if all(e.status == "proved" for r in results for e in r.entries):
+        return EXIT_PROVED
+    return EXIT_NOT_PROVED
+
+
+def cmd_report(args) -> int:
+    import json
+    from dl import gate
+    if args.report_command != "merge":
+        print("dl report: say `dl report merge A.json B.json ...`", file=sys.stderr)
+        return EXIT_USAGE
+    docs = []
+    for path in args.inputs:
+        try:
+            with open(path, encoding="utf-8") as fh:
+                docs.append(json.load(fh))
+        except (OSError, ValueError) as exc:
+            print(f"dl report merge: {path}: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+    try:
+        results = gate.merge(docs)
+        plan = gate.merged_plan(docs)
+    except (KeyError, TypeError, AttributeError) as exc:
+        print(f"dl report merge: not a dl verify JSON report ({exc})", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:
+        print(f"dl report merge: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    text = json.dumps(gate.to_json_doc(results, plan), indent=2)
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+    else:
+        print(text)
+    if args.junit:
+        with open(args.junit, "w", encoding="utf-8") as fh:
+            fh.write(gate.junit(results))
+    return exit_code(results)
+
+
+def cmd_export(args) -> int:
+    from dl.export import export_model
+    try:
+        text = export_model(args.name)
+    except FileNotFoundError as exc:
+        print(f"dl export: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:
+        print(f"dl export: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    else:
+        sys.stdout.write(text)
+    return EXIT_PROVED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
