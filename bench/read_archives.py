@@ -6,7 +6,20 @@ Prints how many files were read, how many entries they hold, how many entries ar
 (``Entry.error``) and how many files could not be read at all (a file-level ParseError), with
 both kinds of error grouped by message (positions and quoted names left out, so that the same
 cause groups together).  ``--show N`` also lists up to N example locations per group.
-Nothing is proved here: this measures the reader only.
+
+Every ``Tactic`` block of every entry read is parsed too (:func:`parse_tactic`): printed are
+the tactic texts parsed of all, their parse errors grouped by message, and — with
+``--names`` — every tactic name the texts use that the interpreter does not run, with the
+number of texts using it (the list to work down, most frequent first).
+Nothing is proved here: this measures the readers only.
+
+KeYmaera X's two public repositories (kept outside this repository: GPL / no licence)::
+
+    for r in release projects; do G=/work/.mirror/LS-Lab+KeYmaeraX-$r/repo
+      git --git-dir=$G ls-tree -r --name-only HEAD | grep -E '\.(kyx|kya|key)$' |
+      while read f; do mkdir -p "/tmp/corpus/$r/$(dirname "$f")"
+        git --git-dir=$G show "HEAD:$f" > "/tmp/corpus/$r/$f"; done; done
+    python bench/read_archives.py /tmp/corpus --names
 """
 from __future__ import annotations
 
@@ -20,6 +33,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from dl.parse import ParseError, parse_archive  # noqa: E402
+from dl.tactics.bellerophon import SUPPORTED, parse_tactic  # noqa: E402
+from dl.tactics.bellerophon.syntax import (  # noqa: E402
+    Branch, Call, DoAll, Either, Optional, Repeat, Seq, Using,
+)
 
 SUFFIXES = (".kyx", ".kya", ".key")
 
@@ -33,11 +50,33 @@ def _group(message: str) -> str:
     return m
 
 
+def tactic_names(node) -> set[str]:
+    """Every tactic name a parsed tactic calls."""
+    if isinstance(node, Call):
+        return {node.name}
+    if isinstance(node, Seq):
+        parts = node.items
+    elif isinstance(node, Either):
+        parts = node.alternatives
+    elif isinstance(node, Branch):
+        parts = tuple(t for _, t in node.cases)
+    elif isinstance(node, (Repeat, Optional, DoAll, Using)):
+        parts = (node.body,)
+    else:
+        parts = ()
+    return set().union(*(tactic_names(t) for t in parts)) if parts else set()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir", type=Path)
     ap.add_argument("--show", type=int, default=0, help="example locations per group")
+    ap.add_argument("--names", action="store_true",
+                    help="list the tactic names used that the interpreter does not run")
     args = ap.parse_args(argv)
+    texts = parsed = 0
+    tactic_errors: Counter[str] = Counter()
+    unsupported: Counter[str] = Counter()
     files = sorted(p for p in args.dir.rglob("*") if p.is_file() and p.suffix in SUFFIXES)
     read = entries = bad_entries = 0
     file_errors: Counter[str] = Counter()
@@ -62,11 +101,27 @@ def main(argv: list[str] | None = None) -> int:
                 g = _group(err)
                 entry_errors[g] += 1
                 examples[g].append(err)
+            for tt in entry.tactics:
+                texts += 1
+                try:
+                    ast = parse_tactic(tt.text, line=tt.line or 1, filename=str(path))
+                except ParseError as e:
+                    g = "tactic: " + _group(str(e))
+                    tactic_errors[g] += 1
+                    examples[g].append(str(e))
+                    continue
+                parsed += 1
+                unsupported.update(tactic_names(ast) - set(SUPPORTED))
     secs = time.perf_counter() - t0
     print(f"files: {len(files)}  read: {read}  unreadable: {len(files) - read}")
     print(f"entries: {entries}  with error: {bad_entries}  read: {entries - bad_entries}")
+    print(f"tactic texts: {texts}  parsed: {parsed}  with a parse error: {texts - parsed}")
     print(f"time: {secs:.1f} s")
-    for title, counts in (("file-level errors", file_errors), ("entry errors", entry_errors)):
+    groups = [("file-level errors", file_errors), ("entry errors", entry_errors),
+              ("tactic parse errors", tactic_errors)]
+    if args.names:
+        groups.append(("tactic names not run (texts using each)", unsupported))
+    for title, counts in groups:
         if counts:
             print(f"\n{title} (by message):")
             for msg, n in counts.most_common():

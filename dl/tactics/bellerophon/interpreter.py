@@ -10,7 +10,7 @@ from dl.tactics.bellerophon.reader import parse_tactic
 from dl.tactics.bellerophon.subpositions import resolve_marked, run_at_subposition
 from dl.tactics.bellerophon.syntax import (
     Branch, Call, DoAll, Either, Nil, Optional, PosArg, Repeat, Seq, StrArg, UnsupportedTactic,
-    _Failed,
+    Using, _Failed,
 )
 from dl.tactics.bellerophon.tactics import _TACTICS, Tactics
 from dl.tactics.core import ProofSession, TacticFailed
@@ -61,6 +61,11 @@ class Interpreter(Tactics):
             return out
         if isinstance(node, Branch):
             return self.branch(node, goals)
+        if isinstance(node, Using):
+            out = []
+            for g in goals:
+                out.extend(self.using(node, g))
+            return out
         if isinstance(node, Either):
             out = []
             for g in goals:
@@ -136,6 +141,48 @@ class Interpreter(Tactics):
         for g, t in assigned:
             out.extend(self.run(t, [g]))
         return out
+
+    def using(self, node: Using, g: int) -> list[int]:
+        """``t using "f1 :: ... :: nil"``: hide every formula of g that is neither listed nor
+        at the position ``t`` names (weakening: sound whatever is hidden), then run ``t``.
+        KeYmaera X abbreviates the hidden formulas and gives them back to the goals ``t``
+        leaves open; ours stay without them, so only a ``t`` that closes its goal (``QE``,
+        ``id``, ``dIClose``, the common case) proves exactly what KeYmaera X's does."""
+        seq = self.s.sequent(g)
+        keep: set[int] = set()
+        for arg in node.formulas:
+            f = self.formula(arg, g)
+            at = [p for p in range(-len(seq.ante), len(seq.succ) + 1) if p and seq.at(p) == f]
+            if not at:
+                raise _Failed(f"using line {node.line}:{node.col}: {arg} is not in the sequent")
+            keep.update(at)
+        body = node.body
+        fixed: list[tuple[int, PosArg]] = []      # (our position, its argument) of the body's call
+        if isinstance(body, Call):
+            for a in body.args:
+                if isinstance(a, PosArg) and a.search is None:
+                    p = self.our_position(g, a.base)
+                    keep.add(p)
+                    fixed.append((p, a))
+                elif isinstance(a, PosArg):
+                    keep.update(self.candidates(body, g, a, "RL"))
+        kept_formulas = {p: seq.at(p) for p, _ in fixed}
+        h = g
+        for p in sorted((p for p in range(-len(seq.ante), len(seq.succ) + 1)
+                         if p and p not in keep), key=abs, reverse=True):
+            (h,) = self.apply(h, "hide", p)
+        if fixed:
+            args = list(body.args)
+            for p, a in fixed:
+                args[body.args.index(a)] = self._kx_position_of(h, kept_formulas[p], p > 0, a)
+            body = Call(body.name, tuple(args), body.line, body.col)
+        return self.run(body, [h])
+
+    def _kx_position_of(self, g: int, f, succ: bool, a: PosArg) -> PosArg:
+        """The KeYmaera X position of formula f on one side of goal g (``a``'s sub-position)."""
+        ante, suc = self.kx_sequent(g)
+        i = (suc if succ else ante).index(f) + 1
+        return PosArg(i if succ else -i, a.sub, line=a.line, col=a.col)
 
     def call(self, node: Call, g: int) -> list[int]:
         spec = _TACTICS.get(node.name)
@@ -252,6 +299,9 @@ class Interpreter(Tactics):
             return {"R": succ, "L": ante}.get(side, succ + ante)
         cands = {"R": succ, "L": ante, "Rlast": succ[-1:], "Llast": ante[-1:]}[pos.search]
         if pos.formula is not None:
+            # 'R=="f" and 'R~="f" alike: f with the entry's definitions expanded, the very
+            # formula (our sequents hold no unexpanded definition to unify with; KeYmaera X's
+            # ~= would also unify f's own uninterpreted symbols, which we do not)
             f = self.formula(pos.formula, g)
             cands = [p for p in cands if seq.at(p) == f]
             if not cands:
@@ -303,7 +353,7 @@ def _check_supported(node) -> None:
     elif isinstance(node, Branch):
         for _, t in node.cases:
             _check_supported(t)
-    elif isinstance(node, (Repeat, Optional, DoAll)):
+    elif isinstance(node, (Repeat, Optional, DoAll, Using)):
         _check_supported(node.body)
 
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from dl.parse import ParseError
 from dl.tactics.bellerophon.syntax import (
-    Branch, Call, DoAll, Either, Nil, NumArg, Optional, PosArg, Repeat, Seq, StrArg,
+    Branch, Call, DoAll, Either, Nil, NumArg, Optional, PosArg, Repeat, Seq, StrArg, Using,
 )
 
 # ───────────────────────────── lexer ─────────────────────────────
@@ -82,6 +82,22 @@ class _Lexer:
         self._adv()
         return "".join(out)
 
+    def _shape(self) -> tuple[str, StrArg] | None:
+        """After a position: ``=="f"`` (exactly f) or ``~="f"`` (f up to definitions), with
+        blanks allowed around the operator as KeYmaera X allows them; None if neither."""
+        t, save = self.text, (self.i, self.ln, self.cl)
+        self._skip()
+        eq = t[self.i:self.i + 2]
+        if eq not in ("==", "~="):
+            self.i, self.ln, self.cl = save
+            return None
+        self._adv(2)
+        self._skip()
+        fl, fc = self.where(self.ln, self.cl)
+        if self.i >= len(t) or not (t[self.i] == '"' or t.startswith("{`", self.i)):
+            raise self.error(self.ln, self.cl, f"expected a quoted formula after {eq}")
+        return eq, StrArg(self._string(), fl, fc)
+
     def tokens(self) -> list[_Tok]:
         out: list[_Tok] = []
         t = self.text
@@ -108,18 +124,18 @@ class _Lexer:
                     j += 1
                 word = t[self.i:j]
                 self._adv(j - self.i)
-                if t.startswith("==", self.i) and "." not in word:
+                shape = self._shape()
+                if shape and "." not in word:
                     # -15=="f": position -15, which must hold f; read as the search 'L=="f"
                     # (our order of the antecedent may differ from KeYmaera X's numbering)
-                    self._adv(2)
-                    self._skip()
-                    fl, fc = self.where(self.ln, self.cl)
-                    if self.i >= len(t) or not (t[self.i] == '"' or t.startswith("{`", self.i)):
-                        raise self.error(self.ln, self.cl, f"expected a quoted formula after {word}==")
-                    fml = StrArg(self._string(), fl, fc)
+                    eq, fml = shape
                     side = "L" if word.startswith("-") else "R"
                     out.append(_Tok("pos", PosArg(int(word), search=side, formula=fml,
-                                                  line=line, col=col), line, col))
+                                                  exact=eq == "==", line=line, col=col),
+                                    line, col))
+                elif shape:
+                    raise self.error(ln, cl, f"a sub-position with a formula ({word}{shape[0]}\"...\") "
+                                             "is not supported; use 'R==\"...#sub#...\"")
                 else:
                     out.append(_Tok("num", word, line, col))
             elif c == "'":
@@ -131,21 +147,16 @@ class _Lexer:
                     raise self.error(ln, cl, f"unknown position '{word} (expected 'R, 'L, "
                                              "'Rlast, 'Llast or 'R==\"formula\")")
                 self._adv(j - self.i)
-                fml = None
-                if t.startswith("==", self.i):
-                    self._adv(2)
-                    self._skip()
-                    fl, fc = self.where(self.ln, self.cl)
-                    if self.i >= len(t) or not (t[self.i] == '"' or t.startswith("{`", self.i)):
-                        raise self.error(self.ln, self.cl, f"expected a quoted formula after '{word}==")
-                    fml = StrArg(self._string(), fl, fc)
-                out.append(_Tok("pos", PosArg(search=word, formula=fml, line=line, col=col), line, col))
+                shape = self._shape()
+                eq, fml = shape if shape else ("==", None)
+                out.append(_Tok("pos", PosArg(search=word, formula=fml, exact=eq == "==",
+                                              line=line, col=col), line, col))
             elif c == "<" and t[self.i + 1:].lstrip().startswith("("):
                 self._adv()
                 self._skip()
                 self._adv()
                 out.append(_Tok("op", "<(", line, col))
-            elif c in ";&|(),*?:":
+            elif c in ";&|(),*?:+":
                 self._adv()
                 out.append(_Tok("op", c, line, col))
             else:
@@ -163,6 +174,7 @@ class _Parser:
         self.lx = lexer
         self.toks = lexer.tokens()
         self.k = 0
+        self.defined: dict[str, object] = {}     # `tactic NAME as (t)`: NAME -> t
 
     def peek(self) -> _Tok:
         return self.toks[self.k]
@@ -199,31 +211,63 @@ class _Parser:
             return Nil()
         t = self.either()
         tok = self.peek()
-        if tok.kind == "ident" and tok.value == "partial" and self.toks[self.k + 1].kind == "eof":
-            return t                         # KeYmaera X marks an unfinished proof so
         if tok.kind != "eof":
             raise self.error(tok, f"unexpected {self.describe(tok)} after a complete tactic "
                                   "(missing ';'?)")
         return t
 
     def either(self):
-        alts = [self.seq()]
+        alts = [self.partial()]
         while self.at("|"):
             self.advance()
-            alts.append(self.seq())
+            alts.append(self.partial())
         return alts[0] if len(alts) == 1 else Either(tuple(alts))
 
-    def seq(self):
-        items = [self.postfix()]
-        while self.at(";") or self.at("&"):
+    def partial(self):
+        """``t partial`` (KeYmaera X marks an unfinished proof so): ``t``."""
+        t = self.seq()
+        tok = self.peek()
+        if tok.kind == "ident" and tok.value == "partial" and not (
+                self.toks[self.k + 1].kind == "op" and self.toks[self.k + 1].value == "("):
             self.advance()
-            items.append(self.postfix())
+        return t
+
+    def seq(self):
+        items = [self.using()]
+        while self.at(";") or self.at("&") or self.at("<("):
+            if not self.at("<("):       # KeYmaera X 4 wrote `t <(..)` for `t ; <(..)`
+                self.advance()
+            items.append(self.using())
         return items[0] if len(items) == 1 else Seq(tuple(items))
+
+    def using(self):
+        """``t using "f1 :: f2 :: nil"`` (KeYmaera X 5): ``t`` sees only the listed formulas."""
+        t = self.postfix()
+        tok = self.peek()
+        if tok.kind == "ident" and tok.value == "using" and self.toks[self.k + 1].kind == "str":
+            self.advance()
+            lst = self.advance()
+            return Using(self._formula_list(lst), t, tok.line, tok.col)
+        return t
+
+    def _formula_list(self, tok: _Tok) -> tuple:
+        """The formulas of ``"f1 :: f2 :: nil"`` as StrArgs (``nil`` alone: none)."""
+        parts, out, start = tok.value.split("::"), [], 0
+        for k, part in enumerate(parts):
+            text = part.strip()
+            if text and not (text == "nil" and k == len(parts) - 1):
+                # StrArg.col is where a quote would stand: the text starts one column on
+                lead = len(part) - len(part.lstrip())
+                out.append(StrArg(text, tok.line, tok.col + start + lead))
+            start += len(part) + 2
+        return tuple(out)
 
     def postfix(self):
         t = self.atom()
-        while self.at("*"):
-            self.advance()
+        while self.at("*") or self.at("+"):
+            if self.advance().value == "+":            # t+: once, then as often as it applies
+                t = Seq((t, Repeat(t)))
+                continue
             if self.peek().kind == "num" and self.peek().value.isdigit():
                 n = int(self.advance().value)       # t*N: exactly N times
                 t = Seq((t,) * n) if n > 1 else (t if n == 1 else Nil())
@@ -242,15 +286,22 @@ class _Parser:
             return self.branch()
         if tok.kind == "op" and tok.value == "?":
             self.advance()
-            opened = self.expect("(")
-            t = self.either()
-            self.expect(")", opened)
-            return Optional(t)
+            return Optional(self.using())          # ?(t) and KeYmaera X 5's ?t
         if tok.kind == "ident":
             self.advance()
             name = tok.value
             if name in _NIL:
                 return Nil()
+            if name == "tactic" and self.peek().kind == "ident" \
+                    and self.toks[self.k + 1].kind == "ident" and self.toks[self.k + 1].value == "as":
+                return self.definition(tok)
+            if name in self.defined and not self.at("("):
+                return self.defined[name]
+            if name == "partial" and self.at("("):
+                opened = self.advance()
+                t = self.either()
+                self.expect(")", opened)
+                return t
             if name in _COMBINATOR_CALLS and self.at("("):
                 opened = self.advance()
                 t = self.either()
@@ -273,6 +324,21 @@ class _Parser:
                 args.append(StrArg(t.value, t.line, t.col))
             return Call(name, tuple(args), tok.line, tok.col)
         raise self.error(tok, f"expected a tactic, found {self.describe(tok)}")
+
+    def definition(self, tok: _Tok):
+        """``tactic NAME as t``: NAME stands for ``t`` from here on (KeYmaera X's definitions
+        are read where they stand, so a name is used after its definition); the definition
+        itself does nothing."""
+        name_tok = self.advance()
+        self.advance()                                   # as
+        name = name_tok.value
+        if name in self.defined:
+            raise self.error(name_tok, f"tactic {name} is defined twice")
+        from dl.tactics.bellerophon.tactics import _TACTICS
+        if name in _TACTICS:
+            raise self.error(name_tok, f"tactic {name} is built in; define another name")
+        self.defined[name] = self.atom()
+        return Nil()
 
     def arg(self):
         tok = self.advance()

@@ -27,18 +27,21 @@ class _Failed(TacticFailed):
 @dataclass(frozen=True)
 class PosArg:
     """``1``, ``-2``, ``1.0.1`` (base + sub), ``'R``, ``'L``, ``'Rlast``, ``'Llast``, ``'_``,
-    ``'R=="f"`` (search with a formula)."""
+    ``'R=="f"`` (search with a formula), ``'R~="f"`` (KeYmaera X's non-exact search: the
+    formula is matched up to definitions, see :meth:`Interpreter.candidates`)."""
     base: int | None = None
     sub: tuple[int, ...] = ()
     search: str | None = None
     formula: "StrArg | None" = None
+    exact: bool = True
     line: int = field(default=0, compare=False)
     col: int = field(default=0, compare=False)
 
     def __str__(self) -> str:
         if self.search is not None:
             s = "'" + self.search
-            return s + (f'=="{self.formula.text}"' if self.formula else "")
+            eq = "==" if self.exact else "~="
+            return s + (f'{eq}"{self.formula.text}"' if self.formula else "")
         return ".".join(map(str, (self.base, *self.sub)))
 
 
@@ -86,6 +89,17 @@ class Either:
 @dataclass(frozen=True)
 class Branch:
     cases: tuple                  # ((label or None, tactic), ...)
+    line: int = field(default=0, compare=False)
+    col: int = field(default=0, compare=False)
+
+
+@dataclass(frozen=True)
+class Using:
+    """``t using "f1 :: f2 :: nil"``: run ``t`` seeing only the listed formulas (and the one
+    its position names).  KeYmaera X abbreviates the others and restores them afterwards; we
+    hide them (weakening, sound), so goals ``t`` leaves open lack them."""
+    formulas: tuple            # StrArg, one per listed formula
+    body: object
     line: int = field(default=0, compare=False)
     col: int = field(default=0, compare=False)
 

@@ -1,0 +1,119 @@
+"""KeYmaera X 5's tactic syntax: ``t using "f :: nil"``, the locators ``'L ~= "f"`` and
+``'L == "f"`` with blanks, ``tactic NAME as (t)`` definitions, ``t+``, ``?t``, ``partial``, and
+KeYmaera X 4's ``t <(..)`` without a separator — read, and run over our kernel."""
+import pytest
+
+from dl.parse import ParseError, parse_archive
+from dl.tactics.bellerophon import (
+    Branch, Call, Optional, PosArg, Repeat, Seq, StrArg, parse_tactic,
+)
+from dl.tactics.bellerophon.syntax import Using
+from dl.verify import verify_entry_with_tactic
+
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
+
+def _run(problem: str, tactic: str, decls: str = "Real x, y;", defs: str = ""):
+    text = (f'ArchiveEntry "t"\n{defs}ProgramVariables {decls} End.\nProblem {problem} End.\n'
+            f'Tactic "t" {tactic} End.\nEnd.\n')
+    entry = parse_archive(text, "t.kyx").entries[0]
+    return verify_entry_with_tactic(entry, fallback=False, filename="t.kyx")
+
+
+# ───────────────────────────── reading ─────────────────────────────
+
+def test_using_reads_its_formula_list():
+    t = parse_tactic('QE using "x>0 :: y>1 :: nil"')
+    assert isinstance(t, Using) and t.body == Call("QE")
+    assert [f.text for f in t.formulas] == ["x>0", "y>1"]
+    t = parse_tactic('andL(-1); dI(1) using "x>0"')      # binds tighter than ;
+    assert isinstance(t, Seq) and isinstance(t.items[1], Using)
+    assert parse_tactic('QE using "nil"').formulas == ()
+
+
+def test_using_formula_columns_point_into_the_list():
+    t = parse_tactic('QE using "x>0 :: y>1 :: nil"', line=5, col=3)
+    # "y>1" starts in column 20; a StrArg's column is where its quote would stand
+    assert (t.formulas[1].line, t.formulas[1].col + 1) == (5, 20)
+
+
+@pytest.mark.parametrize("text, search, exact", [
+    ("hideL('L~=\"x>0\")", "L", False), ("hideL('L == \"x>0\")", "L", True),
+    ("hideL('L ~= \"x>0\")", "L", False), ("hideR(1 == \"x>0\")", "R", True),
+    ("hideL(-2~=\"x>0\")", "L", False)])
+def test_locators_with_blanks_and_tilde(text, search, exact):
+    (a,) = parse_tactic(text).args
+    assert isinstance(a, PosArg) and a.search == search and a.exact is exact
+    assert a.formula == StrArg("x>0")
+
+
+def test_sub_position_with_a_formula_is_a_located_error():
+    with pytest.raises(ParseError) as e:
+        parse_tactic('hideL(-1.0=="x>0")', line=4, col=1)
+    assert (e.value.line, e.value.col) == (4, 7)
+
+
+def test_tactic_definitions_are_inlined_where_used():
+    t = parse_tactic("tactic step as (assignb(1); QE); implyR(1); step")
+    assert t.items[-1] == Seq((Call("assignb", (PosArg(1),)), Call("QE")))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("tactic s as (QE); tactic s as (nil); s", "defined twice"),
+    ("tactic QE as (nil); QE", "built in")])
+def test_tactic_definition_errors(text, message):
+    with pytest.raises(ParseError, match=message):
+        parse_tactic(text)
+
+
+def test_plus_optional_partial_and_old_branching():
+    assert parse_tactic("andL('L)+") == Seq((Call("andL", (PosArg(search="L"),)),
+                                            Repeat(Call("andL", (PosArg(search="L"),)))))
+    assert parse_tactic("?QE") == Optional(Call("QE"))
+    assert parse_tactic("implyR(1); QE partial") == parse_tactic("implyR(1); QE")
+    assert parse_tactic("partial(QE)") == Call("QE")
+    t = parse_tactic("loop(\"x>=0\", 1) <(QE, QE, QE)")      # KeYmaera X 4: no ';'
+    assert isinstance(t, Seq) and isinstance(t.items[1], Branch)
+
+
+# ───────────────────────────── running ─────────────────────────────
+
+def test_using_the_needed_formulas_proves():
+    r = _run("x > 0 & y > 1 -> x + y > 1",
+             'implyR(1); andL(-1); QE using "x > 0 :: y > 1 :: x + y > 1 :: nil"')
+    assert r.status == "proved", r.message
+
+
+def test_using_hides_the_rest_so_qe_cannot_use_it():
+    # the succedent is not listed: hidden as KeYmaera X abbreviates it; nothing to prove then
+    r = _run("x > 0 & y > 1 -> x + y > 1", 'implyR(1); andL(-1); QE using "x > 0 :: nil"')
+    assert r.status == "error" and "QE" in r.message
+    r = _run("x > 0 & y > 1 -> x + y > 1",
+             'implyR(1); andL(-1); QE using "x > 0 :: x + y > 1 :: nil"')   # y>1 hidden
+    assert r.status == "error" and "counterexample" in r.message
+
+
+def test_using_a_formula_not_in_the_sequent_is_a_located_failure():
+    r = _run("x > 0 -> x > 0", 'implyR(1); id using "y > 5 :: nil"')
+    assert r.status == "error" and "line 4:" in r.message and "not in the sequent" in r.message
+
+
+def test_using_keeps_and_renumbers_the_position_of_its_tactic():
+    # dI(2) names [x'=y]x>=0; hiding the first succedent formula makes it position 1
+    r = _run("x >= 0 & y >= 0 -> y < 0 | [{x'=y}]x >= 0",
+             'implyR(1); orR(1); andL(-1); dI(2) using "y >= 0 :: x >= 0 :: nil"')
+    assert r.status == "proved", r.message
+
+
+def test_tilde_locator_finds_the_formula_with_definitions_expanded():
+    r = _run("inv(x) & y > 0 -> [x := x + y;]inv(x)",
+             "implyR(1); andL('L~=\"inv(x) & y > 0\"); assignb(1); QE",
+             decls="Real x, y;", defs="Definitions Bool inv(Real x) <-> x >= 0; End.\n")
+    assert r.status == "proved", r.message
+
+
+def test_defined_tactic_runs_and_a_wrong_one_fails():
+    ok = _run("x >= 0 -> [x := x + 1;]x >= 0", "tactic step as (assignb(1); QE); implyR(1); step")
+    assert ok.status == "proved", ok.message
+    bad = _run("x >= 0 -> [x := x - 1;]x >= 0", "tactic step as (assignb(1); QE); implyR(1); step")
+    assert bad.status == "error"
