@@ -104,7 +104,7 @@ def _first_col(filename: str, tt) -> int:
 
 def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool = True,
                              progress=None, filename: str = "<archive>",
-                             index: int = -1) -> EntryResult:
+                             index: int = -1, lemmas: tuple = ()) -> EntryResult:
     """Prove ``entry`` by replaying its first Tactic block (entries without one: ``auto``).
 
     If the tactic does not parse, uses a tactic we cannot run, fails, or leaves goals open,
@@ -128,7 +128,8 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     try:
         ast = parse_tactic(tt.text, line=tt.line or 1, col=_first_col(filename, tt),
                            filename=filename)
-        left = run_tactic(session, session.goals()[0], ast, entry=entry, filename=filename)
+        left = run_tactic(session, session.goals()[0], ast, entry=entry, filename=filename,
+                          lemmas=lemmas)
         if session.proved:
             return verdict(entry.name, problem, session, time.perf_counter() - start,
                            f"Bellerophon {title}", index)
@@ -242,14 +243,14 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
         if on_entry:
             on_entry(n, len(numbered), entry)
         results.append(_verify_one(entry, index, proof_module, timeout, progress, fallback,
-                                   shown))
+                                   shown, archive.entries))
         if falsify_dir and results[-1].status == "open":
             _try_to_falsify(entry, results[-1], Path(falsify_dir), index)
     return FileResult(shown, results)
 
 
 def _verify_one(entry: Entry, index: int, proof_module: ModuleType | None, timeout: float,
-                progress, fallback: bool, filename: str) -> EntryResult:
+                progress, fallback: bool, filename: str, lemmas: tuple = ()) -> EntryResult:
     """The plan for one entry: its proof script, else its own tactic, else ``auto``."""
     start = time.perf_counter()
     bad = _input_error(entry, index, start)
@@ -261,7 +262,7 @@ def _verify_one(entry: Entry, index: int, proof_module: ModuleType | None, timeo
         return verify_entry(entry, script, method, timeout, progress, index)
     if entry.tactics:
         return verify_entry_with_tactic(entry, timeout, fallback=fallback, progress=progress,
-                                        filename=filename, index=index)
+                                        filename=filename, index=index, lemmas=lemmas)
     return verify_entry(entry, None, _method_for(entry), timeout, progress, index)
 
 

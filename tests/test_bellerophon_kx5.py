@@ -117,3 +117,100 @@ def test_defined_tactic_runs_and_a_wrong_one_fails():
     assert ok.status == "proved", ok.message
     bad = _run("x >= 0 -> [x := x - 1;]x >= 0", "tactic step as (assignb(1); QE); implyR(1); step")
     assert bad.status == "error"
+
+
+# ───────────────────────────── KeYmaera X 5's tactics ─────────────────────────────
+
+LEMMAS = '''Lemma "L1"
+ProgramVariables Real x; End.
+Problem x >= 0 -> [x := x + 1;] x >= 1 End.
+Tactic "t" implyR(1); assignb(1); QE End.
+End.
+Lemma "Lbad"
+ProgramVariables Real x; End.
+Problem x >= 0 -> [x := x - 1;] x >= 1 End.
+Tactic "t" implyR(1); assignb(1); QE End.
+End.
+Theorem "exact"
+ProgramVariables Real x; End.
+Problem x >= 0 -> [x := x + 1;] x >= 1 End.
+Tactic "t" useLemma("L1") End.
+End.
+Theorem "adapted"
+ProgramVariables Real x, y; End.
+Problem y > 0 -> (x >= 0 -> [x := x + 1;] x >= 1) End.
+Tactic "t" useLemma("L1", "prop") End.
+End.
+Theorem "false lemma"
+ProgramVariables Real x; End.
+Problem x >= 0 -> [x := x - 1;] x >= 1 End.
+Tactic "t" useLemma("Lbad") End.
+End.
+Theorem "self"
+ProgramVariables Real x; End.
+Problem x >= 0 -> [x := x - 1;] x >= 1 End.
+Tactic "t" useLemma("self") End.
+End.
+Theorem "missing"
+ProgramVariables Real x; End.
+Problem x >= 0 -> [x := x - 1;] x >= 1 End.
+Tactic "t" useLemma("nowhere", "prop") End.
+End.
+'''
+
+
+def _archive_results(tmp_path, text):
+    from dl.verify import verify_file
+    p = tmp_path / "lemmas.kyx"
+    p.write_text(text)
+    return {r.name: r for r in verify_file(p, fallback=False).entries}
+
+
+def test_use_lemma_proves_with_a_proved_lemma_and_never_with_a_false_one(tmp_path):
+    r = _archive_results(tmp_path, LEMMAS)
+    assert r["exact"].status == "proved" and r["adapted"].status == "proved"
+    # the lemma's Problem is false: its proof fails where useLemma stands, nothing is assumed
+    assert r["false lemma"].status == "error"
+    assert "useLemma(\"Lbad\") line 24:" in r["false lemma"].message
+    assert "uses itself" in r["self"].message and r["self"].status == "error"
+    assert "no entry named 'nowhere'" in r["missing"].message
+
+
+def test_cohide_keeps_one_formula_only():
+    r = _run("x > 1 & y > 0 -> x*x > 1 | y < 0",
+             "implyR(1); andL(-1); orR(1); cohideR(1); QE")       # x > 1 is gone
+    assert r.status == "error" and "counterexample" in r.message
+    r = _run("x > 1 & false -> y > 0", "implyR(1); andL(-1); cohideL(-2); closeFalse")
+    assert r.status == "proved", r.message
+
+
+def test_simplify_is_a_sound_no_op():
+    assert _run("x > 1 -> x > 0", "fullSimplify; implyR(1); simplify(1); QE").status == "proved"
+    assert _run("x > 0 -> x > 1", "fullSimplify; implyR(1); QE").status == "error"
+
+
+def test_edit_needs_arithmetic_to_agree():
+    assert _run("x > 1 -> x*x > 1", "implyR(1); edit(\"x > 1\", 1); id").status == "proved"
+    bad = _run("y > 1 -> x*x > 1", "implyR(1); edit(\"x > 0\", 1); QE")   # x > 0 is too weak
+    assert bad.status == "error" and "edit(" in bad.message
+    r = _run("x > 1 -> x > 0", "implyR(1); transform(\"x - 1 > 0\", -1); QE")
+    assert r.status == "proved", r.message
+
+
+def test_all_l2r_rewrites_first_order_formulas_with_the_equation():
+    r = _run("x = y + 1 & y > 0 -> x > 1", "implyR(1); andL(-1); allL2R(-1); hideL(-1); QE")
+    assert r.status == "proved", r.message
+    r = _run("y + 1 = x & y > 0 -> x > 1", "implyR(1); andL(-1); allR2L(-1); hideL(-1); QE")
+    assert r.status == "proved", r.message
+    r = _run("x = y + 1 & y > 0 -> x > 5", "implyR(1); andL(-1); allL2R(-1); hideL(-1); QE")
+    assert r.status == "error"
+
+
+def test_prop_auto_close_t_dwplus_odeinv_boxd():
+    assert _run("x > 0 -> x > 0 | y > 0", "propAuto").status == "proved"
+    assert _run("x > 0 -> y > 0", "propAuto").status == "error"
+    assert _run("true", "closeT").status == "proved"
+    assert _run("x >= 0 -> [{x'=1 & x >= 0}]x >= 0", "implyR(1); dWplus(1); id").status == "proved"
+    assert _run("x >= 0 -> [{x'=2}]x >= 0", "implyR(1); ODEinv(1)").status == "proved"
+    r = _run("x >= 0 -> <x := x + 1;>x >= 1", "implyR(1); boxd(1); notR(1); assignb(-2); QE")
+    assert r.status == "proved", r.message

@@ -33,9 +33,11 @@ def _canon_label(label: str) -> str:
 
 
 class Interpreter(Tactics):
-    def __init__(self, session: ProofSession, entry=None, filename: str = "<tactic>"):
+    def __init__(self, session: ProofSession, entry=None, filename: str = "<tactic>",
+                 lemmas: tuple = ()):
         self.s = session
         self.entry = entry
+        self.lemmas = tuple(lemmas)     # the archive's entries, for useLemma
         self.filename = filename
         self.kx_label: dict[int, str] = {}
         self.kx_order: dict[int, tuple[tuple, tuple]] = {}
@@ -362,7 +364,8 @@ EXPORT_PREFIX = "dl export"
 
 
 def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
-               filename: str = "<tactic>", kx_order: bool | None = None) -> list[int]:
+               filename: str = "<tactic>", kx_order: bool | None = None,
+               lemmas: tuple = ()) -> list[int]:
     """Run a Bellerophon tactic (AST, text, or a TacticText) on goal ``gid``; returns the goals
     it leaves open.  Raises UnsupportedTactic (before any step, for an unknown tactic name;
     during the run for an unsupported argument shape), TacticFailed (message names the tactic
@@ -370,7 +373,8 @@ def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
 
     Positions are read in KeYmaera X's sequent order (``kx_order``), except for a tactic
     written by ``dl export`` (its name, or the entry's first tactic's name, starts with
-    ``dl export``), whose positions are our kernel's."""
+    ``dl export``), whose positions are our kernel's.  ``lemmas``: the entries of the same
+    archive that ``useLemma`` may name (each is proved again where it is used)."""
     if kx_order is None:
         name = getattr(tactic, "name", None)
         if name is None and entry is not None and entry.tactic() is not None:
@@ -379,6 +383,6 @@ def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
     if isinstance(tactic, str) or (hasattr(tactic, "text") and hasattr(tactic, "line")):
         tactic = parse_tactic(tactic, filename=filename)
     _check_supported(tactic)
-    it = Interpreter(session, entry, filename)
+    it = Interpreter(session, entry, filename, lemmas=lemmas)
     it.kx_positions = kx_order
     return it.run(tactic, [gid])

@@ -16,13 +16,14 @@ from dl.syntax import (
     Imply, Minus, Not, ODE, Or, Term, Test, TrueF, Var,
 )
 from dl.tactics.bellerophon.syntax import Call, StrArg
+from dl.tactics.bellerophon.tactics_kx5 import KX5_TACTICS, KX5Tactics
 from dl.tactics.core import TacticFailed
 
 if TYPE_CHECKING:
     from dl.tactics.bellerophon.interpreter import Interpreter
 
 
-class Tactics:
+class Tactics(KX5Tactics):
     """The ``t_*`` tactic implementations (mixed into the interpreter)."""
 
     # ── propositional and first-order ──
@@ -109,7 +110,8 @@ class Tactics:
         raise TacticFailed("no formula occurs on both sides")
 
     def t_close_const(self, node: Call, g: int) -> list[int]:
-        rule, side = ("close_true", "R") if node.name == "closeTrue" else ("close_false", "L")
+        rule, side = ("close_true", "R") if node.name in ("closeTrue", "closeT") \
+            else ("close_false", "L")
         return self.at_some(node, g, lambda p: self.apply(g, rule, p), side)
 
     def t_qe(self, node: Call, g: int) -> list[int]:
@@ -534,6 +536,7 @@ _SIMPLE = {
     "choiceb": ("choiceb", "RL"), "testb": ("testb", "RL"), "randomb": ("randomb", "RL"),
     "assignEquality": ("assignb_eq", "RL"), "dW": ("dW", "R"), "boxAnd": ("box_and", "RL"),
     "V": ("vacuous", "R"), "GV": ("godel", "R"), "diamond": ("diamond", "RL"),
+    "dWplus": ("dW", "R"),          # KeYmaera X's dW keeping the context: ours does already
 }
 
 _TACTICS: dict[str, tuple[str, str]] = {name: ("t_rule", side) for name, (_, side) in _SIMPLE.items()}
@@ -558,4 +561,9 @@ _TACTICS.update({
     "print": ("t_noop", ""), "derive": ("t_derive", ""), "Dassignb": ("t_derive", ""),
     "chase": ("t_chase", "RL"), "propClose": ("t_propClose", ""),
     "existsRmon": ("t_existsRmon", "R"),
+})
+_TACTICS.update(KX5_TACTICS)
+_TACTICS.update({
+    "closeT": ("t_close_const", "R"),           # KeYmaera X 5's name of closeTrue
+    "ODEinv": ("t_ODE", "R"),                    # an ODE invariance proof, our way
 })

@@ -1,0 +1,196 @@
+"""More of KeYmaera X 5's tactics, each over our kernel: ``cohideR``/``cohideL``/``cohide``,
+``simplify``/``fullSimplify`` (a no-op), ``propAuto``, ``closeT``, ``dWplus``, ``ODEinv``,
+``edit``/``transform``, ``allL2R``/``allR2L``, ``useLemma`` and ``boxd``.
+
+Rewriting tactics (``edit``, ``transform``, ``allL2R``) are a ``cut`` of the new formula and
+a real-arithmetic proof that it and the old one agree, from the first-order facts of the
+context only: nothing here is trusted, every step is a kernel rule or ``QE``.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from dl.semantics import SubstitutionClash, free_vars, is_first_order, substitute
+from dl.syntax import Cmp, Var
+from dl.tactics.bellerophon.syntax import Call, StrArg
+from dl.tactics.core import TacticFailed
+
+if TYPE_CHECKING:
+    from dl.tactics.bellerophon.interpreter import Interpreter
+
+
+class KX5Tactics:
+    """The tactics of this module (mixed into the interpreter)."""
+
+    def t_cohide(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``cohideR(p)``: keep only the formula at p (weakening, rule W)."""
+        def run(p):
+            if (node.name == "cohideR" and p < 0) or (node.name == "cohideL" and p > 0):
+                raise TacticFailed(f"{node.name} needs a{'' if p > 0 else 'n'} "
+                                   f"{'antecedent' if node.name == 'cohideL' else 'succedent'} position")
+            return self.apply(g, "weaken", (p,) if p < 0 else (), (p,) if p > 0 else ())
+        side = {"cohideR": "R", "cohideL": "L"}.get(node.name, "RL")
+        return self.at_some(node, g, run, side)
+
+    def t_simplify(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``simplify``/``fullSimplify``: KeYmaera X rewrites the formulas into simpler
+        equivalent ones; here the goal stays as it is.  A step that changes nothing is sound
+        (the goal still has to be proved); a later tactic that names a simplified formula by
+        its text (``'L=="…"``) then does not find it and says so."""
+        return [g]
+
+    def t_propAuto(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``propAuto``: propositional reasoning that must close the goal."""
+        return self.t_propClose(node, g)
+
+    def t_edit(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``edit("B", p)``/``transform("B", p)``: the formula A at p becomes B, when real
+        arithmetic proves B → A (succedent) or A → B (antecedent) from the first-order facts
+        of the context: ``cut B``, the agreement by ``QE``, and A hidden."""
+        other, _ = self.split_args(node)
+        if len(other) != 1:
+            raise TacticFailed(f"{node.name} takes a formula and a position")
+        b = self.formula(other[0], g)
+        return self.at_some(node, g, lambda p: self._replace_by_arithmetic(g, p, b, node.name), "RL")
+
+    def _replace_by_arithmetic(self: "Interpreter", g: int, p: int, b, why: str) -> list[int]:
+        a = self.s.sequent(g).at(p)
+        if a == b:
+            return [g]
+        if not (is_first_order(a) and is_first_order(b)):
+            raise TacticFailed(f"{why} rewrites first-order formulas only here (not {a})")
+        show, use = self.apply(g, "cut", b, labels=[f"{why}: new formula", f"{why}: agreement"])
+        if p > 0:      # Γ, B ⊢ A by arithmetic; Γ ⊢ B, Δ (A hidden) goes on
+            self._qe_from_facts(use, keep_succ=self.s.sequent(use).succ.index(a) + 1)
+            rest = show
+        else:          # Γ (with A) ⊢ B by arithmetic; Γ, B ⊢ Δ (A hidden) goes on
+            self._qe_from_facts(show, keep_succ=len(self.s.sequent(show).succ))
+            rest = use
+        seq = self.s.sequent(rest)
+        at = (seq.succ.index(a) + 1) if p > 0 else -(seq.ante.index(a) + 1)
+        return self.apply(rest, "hide", at)
+
+    def _qe_from_facts(self: "Interpreter", h: int, keep_succ: int) -> None:
+        """Close h by QE from its first-order antecedent and succedent formula ``keep_succ``."""
+        seq = self.s.sequent(h)
+        ante = tuple(-(i + 1) for i, f in enumerate(seq.ante) if is_first_order(f))
+        (h,) = self.apply(h, "weaken", ante, (keep_succ,))
+        self.close_qe([h])
+
+    def t_rewrite_equality(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``allL2R(p)``: with the equation ``x = e`` at p, x becomes e in every other
+        first-order formula (``allR2L``: e = x the other way), each by ``cut`` and ``QE`` from
+        the equation; formulas with programs stay as they are (KeYmaera X rewrites inside
+        them where x is not bound)."""
+        def run(p):
+            eq = self.s.sequent(g).at(p)
+            if p > 0 or not (isinstance(eq, Cmp) and eq.op == "="):
+                raise TacticFailed(f"{node.name} needs an equation in the antecedent, not {eq}")
+            x, e = (eq.left, eq.right) if node.name == "allL2R" else (eq.right, eq.left)
+            if not isinstance(x, Var):
+                raise self.unsupported(node, f"rewriting the term {x} (only a variable)")
+            if x.name in free_vars(e):
+                raise TacticFailed(f"{node.name}: {x} occurs in {e}")
+            h = g
+            for _ in range(500):
+                seq = self.s.sequent(h)
+                todo = [(q, f) for q in range(-len(seq.ante), len(seq.succ) + 1)
+                        if q and (f := seq.at(q)) != eq and is_first_order(f)
+                        and x.name in free_vars(f)]
+                if not todo:
+                    return [h]
+                q, f = todo[0]
+                try:
+                    new = substitute(f, {x.name: e})
+                except SubstitutionClash:
+                    raise TacticFailed(f"{node.name}: {e} cannot replace {x} in {f}") from None
+                show, use = self.apply(h, "cut", new, labels=[f"{node.name}", f"{node.name}: agreement"])
+                if q > 0:
+                    self._qe_with(use, [eq, new], f)
+                    h = show
+                    (h,) = self.apply(h, "hide", self.s.sequent(h).succ.index(f) + 1)
+                else:
+                    self._qe_with(show, [eq, f], new)
+                    h = use
+                    (h,) = self.apply(h, "hide", -(self.s.sequent(h).ante.index(f) + 1))
+            raise TacticFailed(f"{node.name}: too many formulas to rewrite")
+        return self.at_some(node, g, run, "L")
+
+    def _qe_with(self: "Interpreter", h: int, facts: list, goal) -> None:
+        """Close h by QE from exactly ``facts`` ⊢ ``goal`` (all formulas of h)."""
+        seq = self.s.sequent(h)
+        ante = tuple(sorted({-(seq.ante.index(f) + 1) for f in facts}, reverse=True))
+        (h,) = self.apply(h, "weaken", ante, (seq.succ.index(goal) + 1,))
+        self.close_qe([h])
+
+    def t_useLemma(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``useLemma("name", "t")``: the Problem P of the entry ``name`` of the same archive,
+        cut in as an assumption (``t`` then runs on Γ, P ⊢ Δ; without ``t`` the goal must be
+        P itself).  Sound because the cut's other premise, ⊢ P, is proved here and now by
+        that entry's own tactic (or ``auto`` if it has none) — never assumed because a
+        lemma of that name exists; a lemma that uses itself is refused."""
+        from dl.tactics.bellerophon.reader import parse_tactic
+        other, _ = self.split_args(node)
+        if not other or len(other) > 2 or not all(isinstance(a, StrArg) for a in other):
+            raise TacticFailed('useLemma takes "lemma name" and an optional "tactic"')
+        name = other[0].text
+        lemma = self.lemma(name, node)
+        p = lemma.expanded_problem()
+        show, use = self.apply(g, "cut", p, labels=[f"lemma {name}", ""])
+        (h,) = self.apply(show, "weaken", (), (len(self.s.sequent(show).succ),))
+        self._prove_lemma(lemma, h, node)
+        if len(other) == 1:
+            return self.t_id(Call("id"), use)
+        adapt = other[1]
+        tactic = parse_tactic(adapt.text, line=adapt.line, col=adapt.col + 1,
+                              filename=self.filename)
+        return self.run(tactic, [use])
+
+    def _prove_lemma(self: "Interpreter", lemma, h: int, node: Call) -> None:
+        from dl.tactics.auto import auto
+        from dl.tactics.bellerophon.reader import parse_tactic
+        before = set(self.s.goals()) - {h}
+        self.using_lemmas = getattr(self, "using_lemmas", ()) + (lemma.name,)
+        try:
+            tt = lemma.tactic()
+            if tt is None:
+                auto(self.s, h)
+            else:
+                inner = type(self)(self.s, lemma, self.filename, lemmas=self.lemmas)
+                inner.using_lemmas = self.using_lemmas
+                inner.run(parse_tactic(tt.text, line=tt.line or 1, filename=self.filename), [h])
+        except TacticFailed as exc:           # said where useLemma stands, and the lemma's why
+            raise TacticFailed(f"the lemma {lemma.name!r} is not proved: {exc}") from None
+        finally:
+            self.using_lemmas = self.using_lemmas[:-1]
+        if self.descendants(before):
+            raise TacticFailed(f"the lemma {lemma.name!r} is not proved by its own tactic")
+
+    def lemma(self: "Interpreter", name: str, node: Call):
+        if name in getattr(self, "using_lemmas", ()) or (self.entry is not None
+                                                          and self.entry.name == name):
+            raise TacticFailed(f"the lemma {name!r} uses itself")
+        found = [e for e in self.lemmas if e.name == name]
+        if not found:
+            raise TacticFailed(f"no entry named {name!r} in this archive")
+        if len(found) > 1:
+            raise TacticFailed(f"{len(found)} entries are named {name!r}")
+        if found[0].error:
+            raise TacticFailed(f"the lemma {name!r} has an error: {found[0].error}")
+        return found[0]
+
+    def t_boxd(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``boxd``: KeYmaera X's ``[a]P ↔ ¬<a>¬P``; here the diamond side, which our
+        duality rule ``<a>P → ¬[a]¬P`` rewrites (the box side is already a box)."""
+        return self.at_some(node, g, lambda p: self.apply(g, "diamond", p), "RL")
+
+
+KX5_TACTICS: dict[str, tuple[str, str]] = {
+    "cohideR": ("t_cohide", "R"), "cohideL": ("t_cohide", "L"), "cohide": ("t_cohide", "RL"),
+    "simplify": ("t_simplify", ""), "fullSimplify": ("t_simplify", ""),
+    "propAuto": ("t_propAuto", ""),
+    "edit": ("t_edit", "RL"), "transform": ("t_edit", "RL"),
+    "allL2R": ("t_rewrite_equality", "L"), "allR2L": ("t_rewrite_equality", "L"),
+    "useLemma": ("t_useLemma", ""),
+    "boxd": ("t_boxd", "RL"),
+}
