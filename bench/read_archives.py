@@ -1,4 +1,4 @@
-"""Read every .kyx/.kya/.key archive under a folder and count what the reader makes of it.
+r"""Read every .kyx/.kya/.key archive under a folder and count what the reader makes of it.
 
     python bench/read_archives.py DIR [--show N]
 

@@ -42,6 +42,16 @@ _PROGRAM_CLOSERS = frozenset({"}", "]", ">", "++", ")"})
 _KIND_NAMES = {"const": "constant", "func": "function", "pred": "predicate", "program": "program"}
 
 
+#: Variables an entry may use without declaring them, as KeYmaera X archives do: ``t_``, the
+#: duration variable of KeYmaera X's ODE solver (``AxiomaticODESolver.DURATION``), which its
+#: exporter (v4.9) leaves out of ``ProgramVariables`` when a Problem mentions it (the stability
+#: project's ``t_:=0; {t_'=1, …}``).  A variable is only a name: declaring one more cannot
+#: change what a proof proves; a definition of that name still wins.  (KeYmaera X's parser
+#: accepts, besides, a name bound by a quantifier anywhere in the formula; ours accepts it
+#: inside the quantifier's scope, which covers the corpus.)
+IMPLICIT_VARIABLES = frozenset({"t_"})
+
+
 class Scope:
     """What identifiers mean: definitions (by name), program variables, and strictness.
 
@@ -147,7 +157,7 @@ class ExprParser:
         return self.scope.defs.get(name)
 
     def _is_var(self, name: str) -> bool:
-        return name in self.bound or name in self.scope.variables
+        return name in self.bound or name in self.scope.variables or name in IMPLICIT_VARIABLES
 
     def resolve_var(self, tok: Token, name: str) -> Term:
         if name in _INTERPRETED_SPELLINGS and name not in self.bound:
