@@ -141,6 +141,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--junit", metavar="OUT", help="write a JUnit XML report to OUT")
     v.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="z3 time limit per obligation (default 10)")
+    v.add_argument("--entry-budget", type=int, default=None, metavar="STEPS",
+                   help="at most STEPS proof steps per entry (kernel rule applications, each "
+                        "arithmetic question one): the same verdicts on a quiet and a loaded "
+                        "machine; an entry over it is open, reason 'entry budget'")
     v.add_argument("--jobs", "-j", type=int, default=1, metavar="N",
                    help="prove entries in N processes (same results as -j 1)")
     v.add_argument("--shard", metavar="K/N",
@@ -248,8 +252,9 @@ def cmd_verify(args) -> int:
         print("dl verify: name a model or a .kyx file, or use --all (see dl verify --help)",
               file=sys.stderr)
         return EXIT_USAGE
-    if args.timeout <= 0 or args.jobs < 1:
-        print("dl verify: --timeout and --jobs must be positive", file=sys.stderr)
+    if args.timeout <= 0 or args.jobs < 1 or (args.entry_budget is not None
+                                              and args.entry_budget < 1):
+        print("dl verify: --timeout, --jobs and --entry-budget must be positive", file=sys.stderr)
         return EXIT_USAGE
     for target in targets:
         model, _ = resolve_target(target)
@@ -290,7 +295,7 @@ def cmd_verify(args) -> int:
                            cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
                            progress=progress, fallback=not args.no_fallback,
                            falsify_dir=args.falsify, recheck=args.recheck,
-                           archives=archives)
+                           archives=archives, entry_budget=args.entry_budget)
     except Exception as exc:  # e.g. a proof script that does not import: report, no traceback
         print(f"dl verify: {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -130,10 +130,12 @@ def _configure_oracle(cache_dir: str | None, dump_dir: str | None, recheck: bool
 
 def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None,
               fallback: bool = True, falsify_dir: str | None = None,
-              recheck: bool = False, archive=None) -> EntryResult:
+              recheck: bool = False, archive=None, entry_budget: int | None = None) -> EntryResult:
     _configure_oracle(cache_dir, dump_dir, recheck)
     from dl.pipeline.verdict import RECHECK
+    from dl.tactics.budget import ENTRY_BUDGET
     RECHECK.enabled = recheck
+    ENTRY_BUDGET.limit = entry_budget
     module = load_proof_module(Path(item.proof)) if item.proof else None
     result = verify_file(item.model, None, module, timeout, progress,
                          fallback=fallback, falsify_dir=falsify_dir, positions=[item.position],
@@ -162,16 +164,17 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
         cache_dir: str | None = None, dump_dir: str | None = None, on_entry=None,
         progress=None, fallback: bool = True,
         falsify_dir: str | None = None, recheck: bool = False,
-        archives: dict | None = None) -> list[FileResult]:
+        archives: dict | None = None, entry_budget: int | None = None) -> list[FileResult]:
     """Prove the work items.  ``archives`` (filled by :func:`plan`): the parsed files, so no
-    file is read again; a file missing from it is read by its item (as without it)."""
+    file is read again; a file missing from it is read by its item (as without it).
+    ``entry_budget``: proof steps per entry (dl.tactics.budget), None for no limit."""
     results: dict[int, EntryResult] = {}
     archives = archives or {}
     saved_gc = gc.get_threshold()
     gc.set_threshold(*_RUN_GC_THRESHOLD)      # workers forked below inherit it
     try:
         _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, progress,
-                   fallback, falsify_dir, recheck, archives)
+                   fallback, falsify_dir, recheck, archives, entry_budget)
     finally:
         gc.set_threshold(*saved_gc)
     # regroup by file, in plan order
@@ -193,7 +196,7 @@ _RUN_GC_THRESHOLD = (50_000, 20, 20)
 
 
 def _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, progress,
-               fallback, falsify_dir, recheck, archives) -> None:
+               fallback, falsify_dir, recheck, archives, entry_budget=None) -> None:
     if jobs <= 1 or len(items) <= 1:
         from dl.arith import z3bridge
         saved = (z3bridge.settings.cache, z3bridge.settings.dump_dir)
@@ -203,11 +206,13 @@ def _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, pro
                     on_entry(n, len(items), item)
                 results[item.index] = _run_item(item, timeout, cache_dir, dump_dir, progress,
                                                 fallback, falsify_dir, recheck,
-                                                archives.get(item.model))
+                                                archives.get(item.model), entry_budget)
         finally:
             z3bridge.configure(*saved)
             from dl.pipeline.verdict import RECHECK
+            from dl.tactics.budget import ENTRY_BUDGET
             RECHECK.enabled = False
+            ENTRY_BUDGET.limit = None
     else:
         if cache_dir:
             # make the user's key once, before the workers start (each would make its own)
@@ -218,7 +223,7 @@ def _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, pro
             # the workers get the plan's archive too (pickled: cheaper than parsing again)
             futures = {item.index: pool.submit(_run_item, item, timeout, cache_dir, dump_dir,
                                                None, fallback, falsify_dir, recheck,
-                                               archives.get(item.model))
+                                               archives.get(item.model), entry_budget)
                        for item in items}
             for n, item in enumerate(items):
                 results[item.index] = futures[item.index].result()

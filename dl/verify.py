@@ -22,6 +22,7 @@ from dl.pipeline.locate import (  # noqa: F401  (public names of dl.verify)
 from dl.pipeline.results import EntryResult, FileResult  # noqa: F401
 from dl.pipeline.verdict import RECHECK, problem_text, verdict
 from dl.tactics.auto import auto
+from dl.tactics.budget import ENTRY_BUDGET, BudgetExhausted
 from dl.tactics.core import ProofSession, TacticFailed
 
 # where the bundled models are (kept for callers that used these names)
@@ -70,20 +71,37 @@ def _expand(entry: Entry, index: int, start: float):
                                  input_error=True, index=index)
 
 
+def _over_budget(entry: Entry, problem, session: ProofSession, start: float, method: str,
+                 index: int, exc: BudgetExhausted) -> EntryResult:
+    """An entry that spent its step budget (dl.tactics.budget): open, and it says so."""
+    where = ""
+    goals = session.goals()
+    if goals and session.label(goals[0]):
+        where = f" (at {session.label(goals[0])})"
+    return EntryResult(entry.name, "open", time.perf_counter() - start, f"{exc}{where}",
+                       session.obligations, method, session, index=index,
+                       problem=problem_text(problem))
+
+
 def verify_entry(entry: Entry, script: ProofScript | None = None, method: str = "auto",
                  timeout: float = z3bridge.DEFAULT_TIMEOUT, progress=None,
-                 index: int = -1) -> EntryResult:
-    """Prove one entry by ``script`` (or ``auto``) and return the verdict."""
+                 index: int = -1, budget=None) -> EntryResult:
+    """Prove one entry by ``script`` (or ``auto``) and return the verdict.  ``budget``: the
+    entry's StepBudget (default: a new one of ``--entry-budget`` steps, if that is set)."""
     start = time.perf_counter()
     problem, bad = _expand(entry, index, start)
     if bad is not None:
         return bad
-    session = ProofSession(problem, timeout=timeout, progress=progress)
+    if budget is None:
+        budget = ENTRY_BUDGET.new()
+    session = ProofSession(problem, timeout=timeout, progress=progress, budget=budget)
     try:
         if script is not None:
             script(session)
         else:
             auto(session)
+    except BudgetExhausted as exc:
+        return _over_budget(entry, problem, session, start, method, index, exc)
     except TacticFailed as exc:
         return EntryResult(entry.name, "error", time.perf_counter() - start,
                            f"the proof script stopped: {exc}", session.obligations, method,
@@ -123,7 +141,8 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     if bad is not None:
         return bad
     title = f'tactic "{tt.name}"' if tt.name else "tactic"
-    session = ProofSession(problem, timeout=timeout, progress=progress)
+    budget = ENTRY_BUDGET.new()           # the tactic and a fallback to auto share it
+    session = ProofSession(problem, timeout=timeout, progress=progress, budget=budget)
     stopped = True
     try:
         ast = parse_tactic(tt.text, line=tt.line or 1, col=_first_col(filename, tt),
@@ -148,6 +167,8 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
         reason = f"{title} replay stopped at {exc}"
     except ParseError as exc:
         reason = f"{title} does not parse: {exc}"
+    except BudgetExhausted as exc:
+        return _over_budget(entry, problem, session, start, f"Bellerophon {title}", index, exc)
     elapsed = time.perf_counter() - start
     if not fallback:
         if stopped:
@@ -157,7 +178,7 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
         res = verdict(entry.name, problem, session, elapsed, f"Bellerophon {title}", index)
         res.message = f"{reason}; {res.message}" if res.message else reason
         return res
-    res = verify_entry(entry, None, "auto", timeout, progress, index)
+    res = verify_entry(entry, None, "auto", timeout, progress, index, budget=budget)
     res.seconds += elapsed
     res.method = f"auto ({title} could not be replayed)"
     if res.status == "proved":

@@ -299,7 +299,8 @@ def loop_candidates(session: ProofSession, g: int, pos: int) -> Formula | None:
         kept = []
         for c in facts:
             scratch = ProofSession(Sequent(tuple(facts) + tuple(const), (Box(body, c),)),
-                                   timeout=min(GUESS_TIMEOUT, session.timeout))
+                                   timeout=min(GUESS_TIMEOUT, session.timeout),
+                                   budget=session.budget)      # the entry's steps too
             auto(scratch)
             if scratch.proved:
                 kept.append(c)

@@ -88,9 +88,10 @@ class ProofSession:
     """A proof in progress: a kernel Provable plus labels, notes and recorded obligations."""
 
     def __init__(self, conclusion: Sequent | Formula, timeout: float = z3bridge.DEFAULT_TIMEOUT,
-                 progress=None):
+                 progress=None, budget=None):
         self.provable = Provable.start(conclusion)
         self.timeout = timeout
+        self.budget = budget            # a dl.tactics.budget.StepBudget, or None: unlimited
         self._ids: list[int] = [0]
         self._next = 1
         self.labels: dict[int, str] = {0: ""}
@@ -131,7 +132,10 @@ class ProofSession:
     # ── rules ──
     def apply(self, gid: int, rule: str, *args, labels: list[str] | None = None,
               detail: str = "") -> list[int]:
-        """Apply a kernel rule to goal ``gid``; returns the ids of its premises."""
+        """Apply a kernel rule to goal ``gid``; returns the ids of its premises.  Spends one
+        step of the entry's budget first (BudgetExhausted when there is none left)."""
+        if self.budget is not None:
+            self.budget.spend()
         i = self._index(gid)
         try:
             new = self.provable.apply(i, rule, *args)
