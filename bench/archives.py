@@ -1,19 +1,28 @@
-"""Benchmark over a folder of other people's archives: how many entries we read and prove.
+r"""Benchmark over a folder of other people's archives: how many entries we read and prove.
 
     .venv/bin/python bench/archives.py DIR [--jobs N] [--budget SECONDS] [--timeout SECONDS]
+                                          [--entry-budget STEPS] [--sample N [--seed S]]
                                           [--list] [--json FILE]
 
 Every ``.kyx``/``.kya``/``.key`` file under DIR is read; each of its entries is verified as
 ``dl verify FILE`` would (its Bellerophon tactic, falling back to ``auto``), in a process of
-its own that is killed after ``--budget`` seconds (status ``budget``), so one slow entry cannot
-stall the run.  ``.hhl`` files (HHLPy's problems) are translated to dL first
-(:func:`hhl_to_kyx`) and proved by ``auto`` with their annotations.
+its own.  ``--entry-budget STEPS`` gives every entry the deterministic budget of
+``dl verify --entry-budget`` (proof steps, :mod:`dl.tactics.budget`): an entry over it is
+``over budget`` (open, reason "entry budget"), the same on a quiet and on a loaded machine.
+The process is also killed after ``--budget`` seconds (status ``killed``: the one
+machine-dependent outcome, a safety net for work between steps), so one slow entry cannot
+stall the run.  ``--sample N`` verifies N entries drawn at random (``--seed``, default 0)
+from all entries read, the same ones every time.  ``.hhl`` files (HHLPy's problems) are
+translated to dL first (:func:`hhl_to_kyx`) and proved by ``auto`` with their annotations.
 
 Printed: files and entries read, the count per status (``proved`` split by tactic and by
-auto), the count per first open reason, the median and maximum time per entry, and a
-**soundness alarm** for every proved entry whose file or entry name says it is false
-(``false``, ``unsound``, ``cex``, ``counterexample``, ``wrong``, ``bad``) or that sits under a
-``negative`` folder — each must be looked at by hand.
+auto), the same counts per **file class** (:func:`file_class`: tutorials, benchmarks, case
+studies, games, …, and the exercise, counterexample and parser-test files apart), the count
+per first open reason (over all, and for the entries that are not exercises or
+counterexamples), the median and maximum time per entry, and a **soundness alarm** for every
+proved entry whose file or entry name says it is false (``false``, ``unsound``, ``cex``,
+``counterexample``, ``wrong``, ``bad``) or that sits under a ``negative`` folder — each must
+be looked at by hand.
 
 Timings are printed, never asserted.
 
@@ -27,6 +36,13 @@ The measured subsets (the archives stay outside the repository: GPL / no licence
     # HHLPy's problems (212 .hhl files in its wheel)
     pip download hhlpy --no-deps -d /tmp/hhlpy && unzip /tmp/hhlpy/*.whl -d /tmp/hhlpy/x
     .venv/bin/python bench/archives.py /tmp/hhlpy/x/hhlpy/examples --jobs 1
+    # KeYmaera X's two public repositories, every .kyx/.kya/.key file (315 files)
+    for r in release projects; do G=/work/.mirror/LS-Lab+KeYmaeraX-$r/repo
+      git --git-dir=$G ls-tree -r --name-only HEAD | grep -E '\.(kyx|kya|key)$' |
+      while read f; do mkdir -p "/tmp/corpus/$r/$(dirname "$f")"
+        git --git-dir=$G show "HEAD:$f" > "/tmp/corpus/$r/$f"; done; done
+    nice -n 10 .venv/bin/python bench/archives.py /tmp/corpus --timeout 5 \
+        --entry-budget 20000 --budget 120 --sample 250 --seed 0 --json /tmp/corpus.json
 """
 from __future__ import annotations
 
@@ -225,6 +241,29 @@ def hhl_to_kyx(text: str, name: str) -> str:
             + f"Problem\n  {conj(pre.group(1))} ->\n  [{{ {prog} }}] ({conj(post.group(1))})\nEnd.\nEnd.\n")
 
 
+#: file classes, the first that matches the file's path (lower case) wins
+FILE_CLASSES = (
+    ("exercise", re.compile(r"exc\b|exc\.|exercise|_exc|exc_")),
+    ("parser tests", re.compile(r"/dev/t/|/parsing/")),
+    ("counterexample/false", FALSE_NAME),
+    ("games", re.compile(r"game|dlds|wall-e|/games/")),
+    ("stability", re.compile(r"/stability/")),
+    ("benchmarks", re.compile(r"/benchmarks/")),
+    ("tutorials/textbook", re.compile(r"tutorial|lfcps|/lics/|/simple/|/basic/|popl|/fm")),
+    ("case studies", re.compile(r"casestud|acasx|robix|ijrr|coaster|etcs|/ral/|scuba|modelplex"
+                                r"|roundabout|itp17|liveness|ghosts|/examples/")),
+)
+
+
+def file_class(path: str) -> str:
+    """The class of an archive by its path (:data:`FILE_CLASSES`), else ``other``."""
+    low = path.lower()
+    for name, pattern in FILE_CLASSES:
+        if pattern.search(low):
+            return name
+    return "other"
+
+
 def reason_of(result) -> str:
     """A short category for why an entry is not proved: the first open goal's reason with
     formulas, numbers and names taken out, so equal causes count together."""
@@ -233,7 +272,7 @@ def reason_of(result) -> str:
         m = re.search(r"replay stopped at (\w+)", msg)
         if m and "auto instead" not in msg:
             return f"tactic stopped at {m.group(1)}"
-        text = re.sub(r"^\S*:\d+:\d+:\s*", "", msg)
+        text = re.sub(r"^.*?:\d+:\d+:\s*", "", msg)
         return "error: " + _coarse(text)
     session = result.session
     if session is not None and session.goals():
@@ -247,6 +286,8 @@ def reason_of(result) -> str:
 
 
 def _coarse(text: str) -> str:
+    if "entry budget" in text:
+        return "entry budget"
     if "counterexample" in text or "is false" in text:
         return "arithmetic: counterexample (obligation false)"
     if "Lie derivative" in text:
@@ -265,8 +306,10 @@ def _coarse(text: str) -> str:
     return text[:70]
 
 
-def _child(path: str, index: int, timeout: float, conn) -> None:
+def _child(path: str, index: int, timeout: float, conn, entry_budget: int | None = None) -> None:
+    from dl.tactics.budget import ENTRY_BUDGET
     from dl.verify import verify_file
+    ENTRY_BUDGET.limit = entry_budget
     try:
         text, shown = _read(Path(path))
         archive = parse_archive(text, shown)
@@ -281,11 +324,13 @@ def _child(path: str, index: int, timeout: float, conn) -> None:
         same = [i for i, e in enumerate(archive.entries) if e.name == entry.name]
         res = verify_file(target, entry_names=[entry.name], timeout=timeout)
         if res.error:
-            conn.send(("error", "", "error: " + _coarse(res.error), 0.0))
+            conn.send(("error", "", "error: " + _coarse(re.sub(r"^.*?:\d+:\d+:\s*", "", res.error)), 0.0))
             return
         r = res.entries[same.index(index)]
         how = "tactic" if r.method.startswith("Bellerophon") else "auto"
         status = f"proved ({how})" if r.status == "proved" else r.status
+        if r.status == "open" and "entry budget:" in (r.message or ""):
+            status = "over budget"
         conn.send((status, r.method, "" if r.status == "proved" else reason_of(r), r.seconds))
     except Exception as exc:  # reported as a row, never hides the run
         conn.send(("crash", "", f"crash: {type(exc).__name__}: {str(exc)[:60]}", 0.0))
@@ -313,7 +358,8 @@ def collect(root: Path) -> tuple[list[tuple[Path, int, str]], list[dict]]:
     return jobs, unread
 
 
-def run(jobs, budget: float, timeout: float, njobs: int, progress: bool) -> list[dict]:
+def run(jobs, budget: float, timeout: float, njobs: int, progress: bool,
+        entry_budget: int | None = None) -> list[dict]:
     import dl.verify  # noqa: F401  (imported once here: every forked child shares it)
     ctx = mp.get_context("fork")
     pending = list(jobs)
@@ -323,7 +369,7 @@ def run(jobs, budget: float, timeout: float, njobs: int, progress: bool) -> list
         while pending and len(running) < njobs:
             path, i, name = pending.pop(0)
             recv, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(str(path), i, timeout, send))
+            proc = ctx.Process(target=_child, args=(str(path), i, timeout, send, entry_budget))
             proc.start()
             send.close()
             running.append((proc, recv, time.perf_counter(), path, i, name))
@@ -348,8 +394,8 @@ def run(jobs, budget: float, timeout: float, njobs: int, progress: bool) -> list
             elif elapsed > budget:
                 proc.kill()
                 proc.join()
-                row = {"status": "budget", "method": "", "reason": f"over the {budget:g} s budget",
-                       "seconds": elapsed}
+                row = {"status": "killed", "method": "",
+                       "reason": f"killed after {budget:g} s (wall clock)", "seconds": elapsed}
             if row is None:
                 still.append(item)
                 continue
@@ -378,12 +424,23 @@ def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
     proved = sum(v for k, v in counts.items() if k.startswith("proved"))
     print(f"  proved {proved}/{total} = {100 * proved / total if total else 0:.1f}% of all entries",
           file=out)
+    _per_class(rows, unread, out)
     reasons = Counter(r["reason"] for r in rows if not r["status"].startswith("proved"))
     for u in unread:
-        reasons["unread: " + _coarse(re.sub(r"^\S*:\d+:\d+:\s*", "", u["error"]))] += u["entries"]
+        reasons["unread: " + _coarse(re.sub(r"^.*?:\d+:\d+:\s*", "", u["error"]))] += u["entries"]
     print("\nper first open reason:", file=out)
     for k, v in reasons.most_common():
         print(f"  {v:5}  {k}", file=out)
+    main_rows = [r for r in rows if file_class(r["file"]) not in _APART
+                 and "exercise blank" not in r["reason"]]
+    if main_rows and len(main_rows) != len(rows):
+        n = len(main_rows)
+        ok = sum(1 for r in main_rows if r["status"].startswith("proved"))
+        print(f"\nnot exercises (files or blanks), counterexamples or parser tests: {ok}/{n} proved "
+              f"= {100 * ok / n:.1f}%; not proved, by first reason:", file=out)
+        for k, v in Counter(r["reason"] for r in main_rows
+                            if not r["status"].startswith("proved")).most_common():
+            print(f"  {v:5}  {k}", file=out)
     times = [r["seconds"] for r in rows]
     if times:
         print(f"\ntime per entry: median {statistics.median(times):.2f} s, "
@@ -396,6 +453,36 @@ def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
         print(f"  ALARM  {r['file']} / {r['entry']}  ({r['method']})", file=out)
 
 
+_APART = ("exercise", "counterexample/false", "parser tests")
+_COLUMNS = ("proved", "open", "over budget", "refuted", "error", "killed", "crash")
+
+
+def _per_class(rows: list[dict], unread: list[dict], out) -> None:
+    """A table: per file class, the entries proved / open / over budget / … ."""
+    table: dict[str, Counter] = {}
+    for r in rows:
+        st = "proved" if r["status"].startswith("proved") else r["status"]
+        table.setdefault(file_class(r["file"]), Counter())[st] += 1
+    for u in unread:
+        table.setdefault(file_class(u["file"]), Counter())["error"] += u["entries"]
+    print("\nper file class:", file=out)
+    print(f"  {'class':22}" + "".join(f"{c:>12}" for c in _COLUMNS) + f"{'total':>8}", file=out)
+    for name in sorted(table, key=lambda k: -sum(table[k].values())):
+        c = table[name]
+        print(f"  {name:22}" + "".join(f"{c[k]:12}" for k in _COLUMNS)
+              + f"{sum(c.values()):8}", file=out)
+
+
+def sample(jobs: list, n: int | None, seed: int) -> list:
+    """``n`` of the entries drawn at random with ``seed`` (all of them if n is None), in
+    their original order."""
+    import random
+    if n is None or n >= len(jobs):
+        return jobs
+    keep = set(random.Random(seed).sample(range(len(jobs)), n))
+    return [j for k, j in enumerate(jobs) if k in keep]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dir", type=Path)
@@ -403,6 +490,11 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=60.0,
                     help="seconds per entry before it is killed (default 60)")
     ap.add_argument("--timeout", type=float, default=10.0, help="z3 seconds per question")
+    ap.add_argument("--entry-budget", type=int, default=None, metavar="STEPS",
+                    help="proof steps per entry, as dl verify --entry-budget (deterministic)")
+    ap.add_argument("--sample", type=int, default=None, metavar="N",
+                    help="verify N entries drawn at random (--seed) instead of all")
+    ap.add_argument("--seed", type=int, default=0, help="the sample's seed (default 0)")
     ap.add_argument("--list", action="store_true", help="print every entry as it finishes")
     ap.add_argument("--json", type=Path, help="also write every row to this file")
     args = ap.parse_args(argv)
@@ -410,7 +502,11 @@ def main(argv=None) -> int:
         print(f"{args.dir}: not a directory", file=sys.stderr)
         return 2
     jobs, unread = collect(args.dir)
-    rows = run(jobs, args.budget, args.timeout, max(1, args.jobs), args.list)
+    if args.sample is not None:
+        jobs, unread = sample(jobs, args.sample, args.seed), []
+        print(f"a sample of {len(jobs)} entries (seed {args.seed}); files that do not read "
+              "are left out", file=sys.stderr)
+    rows = run(jobs, args.budget, args.timeout, max(1, args.jobs), args.list, args.entry_budget)
     report(args.dir, rows, unread)
     if args.json:
         args.json.write_text(json.dumps({"rows": rows, "unread": unread}, indent=1))
