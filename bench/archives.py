@@ -285,6 +285,28 @@ def reason_of(result) -> str:
     return _coarse(msg)
 
 
+def tactic_reason(result) -> str:
+    """Why the entry's own tactic did not prove it ("" if it did or there is none): the
+    tactic that stopped and why, coarse, from the message a fallback to auto keeps."""
+    msg = result.message or ""
+    if not (result.method.startswith("auto (") or result.method.endswith("(failed)")
+            or (result.method.startswith("Bellerophon") and result.status != "proved")):
+        return ""
+    msg = re.split(r"; (?:proved by )?auto instead", msg)[0]
+    m = re.search(r"replay stopped at (.*?) line \d+:\d+: (.*)", msg, re.S)
+    if m:
+        name = re.match(r"[A-Za-z]\w*", m.group(1))
+        why = m.group(2)
+        if "is not supported" in why:
+            return f"not supported: {name.group(0) if name else m.group(1)[:30]}"
+        return f"stopped at {name.group(0) if name else '?'}: {_coarse(why)}"
+    if "does not parse" in msg:
+        return "does not parse"
+    if "left" in msg and "open" in msg:
+        return "left goals open: " + _coarse(msg.split("(", 1)[-1])
+    return _coarse(msg)
+
+
 def _coarse(text: str) -> str:
     if "entry budget" in text:
         return "entry budget"
@@ -331,7 +353,8 @@ def _child(path: str, index: int, timeout: float, conn, entry_budget: int | None
         status = f"proved ({how})" if r.status == "proved" else r.status
         if r.status == "open" and "entry budget:" in (r.message or ""):
             status = "over budget"
-        conn.send((status, r.method, "" if r.status == "proved" else reason_of(r), r.seconds))
+        conn.send((status, r.method, "" if r.status == "proved" else reason_of(r), r.seconds,
+                   tactic_reason(r)))
     except Exception as exc:  # reported as a row, never hides the run
         conn.send(("crash", "", f"crash: {type(exc).__name__}: {str(exc)[:60]}", 0.0))
     finally:
@@ -381,12 +404,12 @@ def run(jobs, budget: float, timeout: float, njobs: int, progress: bool,
             row = None
             if recv.poll():
                 try:
-                    status, method, reason, secs = recv.recv()
+                    status, method, reason, secs, *why = recv.recv()
                 except EOFError:
-                    status, method, reason, secs = "crash", "", "crash: no result", elapsed
+                    status, method, reason, secs, why = "crash", "", "crash: no result", elapsed, []
                 # the entry's own verification time (the budget counts the whole child)
                 row = {"status": status, "method": method, "reason": reason,
-                       "seconds": secs or elapsed}
+                       "seconds": secs or elapsed, "tactic": why[0] if why else ""}
                 proc.join(5)
             elif not proc.is_alive():
                 row = {"status": "crash", "method": "", "reason": f"crash: exit {proc.exitcode}",
@@ -440,6 +463,12 @@ def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
               f"= {100 * ok / n:.1f}%; not proved, by first reason:", file=out)
         for k, v in Counter(r["reason"] for r in main_rows
                             if not r["status"].startswith("proved")).most_common():
+            print(f"  {v:5}  {k}", file=out)
+    tactics = Counter(r.get("tactic") for r in rows if r.get("tactic"))
+    if tactics:
+        print("\nown tactic did not prove the entry (whatever auto then did), by reason:",
+              file=out)
+        for k, v in tactics.most_common():
             print(f"  {v:5}  {k}", file=out)
     times = [r["seconds"] for r in rows]
     if times:

@@ -184,9 +184,17 @@ def test_cohide_keeps_one_formula_only():
     assert r.status == "proved", r.message
 
 
-def test_simplify_is_a_sound_no_op():
-    assert _run("x > 1 -> x > 0", "fullSimplify; implyR(1); simplify(1); QE").status == "proved"
+def test_simplify_is_a_sound_no_op_or_makes_a_proved_formula_true():
+    assert _run("x > 1 -> x > 0", "fullSimplify; implyR(1); QE").status == "proved"
     assert _run("x > 0 -> x > 1", "fullSimplify; implyR(1); QE").status == "error"
+    # at a position: what arithmetic proves from the facts becomes true (KeYmaera X's closeT)
+    r = _run("x > 1 -> x > 0", "implyR(1); simplify(1); closeT")
+    assert r.status == "proved", r.message
+    # what it does not prove stays: closeT then fails, nothing is proved
+    r = _run("x > 0 -> x > 1", "implyR(1); simplify(1); closeT")
+    assert r.status == "error" and "closeT" in r.message
+    r = _run("x > 0 -> x > 1", "implyR(1); simplify(1); QE")
+    assert r.status == "error" and "counterexample" in r.message
 
 
 def test_edit_needs_arithmetic_to_agree():

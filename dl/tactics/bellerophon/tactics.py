@@ -566,4 +566,5 @@ _TACTICS.update(KX5_TACTICS)
 _TACTICS.update({
     "closeT": ("t_close_const", "R"),           # KeYmaera X 5's name of closeTrue
     "ODEinv": ("t_ODE", "R"),                    # an ODE invariance proof, our way
+    "chaseAt": ("t_chase", "RL"),                # chase at a (sub-)position, our chase
 })

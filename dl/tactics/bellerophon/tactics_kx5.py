@@ -33,11 +33,29 @@ class KX5Tactics:
         return self.at_some(node, g, run, side)
 
     def t_simplify(self: "Interpreter", node: Call, g: int) -> list[int]:
-        """``simplify``/``fullSimplify``: KeYmaera X rewrites the formulas into simpler
-        equivalent ones; here the goal stays as it is.  A step that changes nothing is sound
-        (the goal still has to be proved); a later tactic that names a simplified formula by
-        its text (``'L=="…"``) then does not find it and says so."""
-        return [g]
+        """``simplify``/``fullSimplify``: KeYmaera X rewrites formulas into simpler equivalent
+        ones, using the context.  Here, at a succedent position holding a first-order formula
+        that real arithmetic proves from the first-order facts of the context, the formula
+        becomes ``true`` (``cut true`` and ``QE``, as ``edit``; KeYmaera X's ``closeT`` then
+        closes it); anywhere else, and when arithmetic does not prove it, the goal stays as
+        it is.  A step that changes nothing is sound (the goal still has to be proved); a
+        later tactic that names a simplified formula by its text (``'L=="…"``) then does not
+        find it and says so."""
+        from dl.syntax import TRUE
+        _, pos = self.split_args(node)
+        if pos is None:
+            return [g]
+
+        def run(p):
+            a = self.s.sequent(g).at(p)
+            if p < 0 or not is_first_order(a) or a == TRUE:
+                return [g]
+            try:
+                with self.s.attempt():
+                    return self._replace_by_arithmetic(g, p, TRUE, node.name)
+            except TacticFailed:
+                return [g]
+        return self.at_some(node, g, run, "RL")
 
     def t_propAuto(self: "Interpreter", node: Call, g: int) -> list[int]:
         """``propAuto``: propositional reasoning that must close the goal."""
