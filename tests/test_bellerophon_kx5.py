@@ -222,3 +222,20 @@ def test_prop_auto_close_t_dwplus_odeinv_boxd():
     assert _run("x >= 0 -> [{x'=2}]x >= 0", "implyR(1); ODEinv(1)").status == "proved"
     r = _run("x >= 0 -> <x := x + 1;>x >= 1", "implyR(1); boxd(1); notR(1); assignb(-2); QE")
     assert r.status == "proved", r.message
+
+
+def test_strict_barrier_proves_and_refuses_a_false_one():
+    r = _run("x > 1 -> [{x' = x^2 + 1}]x > 1", "implyR(1); barrier(1)")
+    assert r.status == "proved", r.message
+    # x reaches 0 inside the domain: the boundary premise 0 = x -> -1 > 0 fails
+    r = _run("x > 0 -> [{x' = -1 & x >= -1}]x > 0", "implyR(1); barrier(1)")
+    assert r.status == "error" and "barrier" in r.message
+
+
+def test_dbx_inequality_with_the_quotient_of_a_division_with_remainder():
+    # p = x, p' = x^2 + 1 = x*x + 1: not a multiple of p; p' >= x*p holds (remainder 1 >= 0)
+    r = _run("x > 0 -> [{x' = x^2 + 1}]x > 0", "implyR(1); dbx(1)")
+    assert r.status == "proved", r.message
+    # false: x' = -x^2 - 1 reaches 0; no cofactor can make the premise true
+    r = _run("x > 0 -> [{x' = -x^2 - 1}]x > 0", "implyR(1); dbx(1)")
+    assert r.status == "error" and "cofactor" in r.message

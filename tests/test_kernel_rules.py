@@ -163,6 +163,10 @@ ACCEPT = [
      (S(["x>=1", "true"], ["x-1>=0"]), S(["true", "x-1=0"], ["x-0>0"]))),
     ("barrier", S(["x<=1", "c>0"], ["[{x'=-c & x>=-9}]x<=1"]), (1,),
      (S(["x<=1", "c>0", "x>=-9"], ["1-x>=0"]), S(["c>0", "x>=-9", "1-x=0"], ["0-(-c)>0"]))),
+    ("barrier", S(["x>1"], ["[{x'=x}]x>1"]), (1,),                          # strict
+     (S(["x>1", "true"], ["x-1>0"]), S(["true", "x-1=0"], ["x-0>0"]))),
+    ("barrier", S(["x<1"], ["[{x'=-x}]x<1"]), (1,),
+     (S(["x<1", "true"], ["1-x>0"]), S(["true", "1-x=0"], ["0-(-x)>0"]))),
     # arithmetic
     ("qe", S(["x>0"], ["x^2>0"]), (), ()),
     # contextual rewriting (more in tests/test_kernel_congruence.py)
@@ -312,9 +316,8 @@ REFUSE = [
     ("dbx", S(["x>0"], ["[{x'=-x}](x>0 & x<1)"]), (1, T("1"))),           # not a comparison
     ("dbx", S(["x>0"], ["[{x'=-x}]1/x>0"]), (1, T("1"))),                 # p not continuous
     ("dbx", S(["[{x'=-x}]x>0"], []), (-1, T("1"))),
-    ("barrier", S(["x>1"], ["[{x'=x}]x>1"]), (1,)),                        # strict
-    ("barrier", S(["x<1"], ["[{x'=-x}]x<1"]), (1,)),                       # strict
     ("barrier", S(["x=1"], ["[{x'=0}]x=1"]), (1,)),
+    ("barrier", S(["x>1"], ["[{x'=x}](x>1 & x>0)"]), (1,)),                # one comparison
     ("barrier", S(["x>=1"], ["[{x'=1}]1/x>=0"]), (1,)),                    # p not continuous
     ("barrier", S(["x>=1"], ["[x:=x+1;]x>=1"]), (1,)),
     ("barrier", S(["[{x'=x}]x>=1"], []), (-1,)),
@@ -543,7 +546,11 @@ def test_dbx_and_barrier_context():
                             F("d>0")))
     refuse(goal, "dbx", 1, T("1/x"))
     refuse(goal, "dbx", 1, T("c^x"))                 # non-natural power in the cofactor
-    refuse(goal, "barrier", 1)                       # strict inequality
+    # strict: the same premises, the initial one strict
+    first, step = premises(goal, "barrier", 1)
+    assert first == S(["x>0", "y=x", "c<0", "true"], ["x-0>0", "x<0", "d>0"])
+    assert step == Sequent((F("c<0"), TRUE, Cmp("=", Minus(T("x"), Number(0)), Number(0))),
+                           (Cmp(">", Minus(T("c*x"), Number(0)), Number(0)), F("d>0")))
     first, step = premises(S(["x>=0", "y=x"], ["[{x'=1}]x>=0"]), "barrier", 1)
     assert first == S(["x>=0", "y=x", "true"], ["x-0>=0"])
     assert step == S(["true", "x-0=0"], ["1-0>0"])

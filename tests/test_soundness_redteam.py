@@ -423,7 +423,10 @@ DBX = [
     ("x = 2 -> [{x'=-1}]x^2 >= 1", [(0, "implyR", 1), (0, "barrier", 1), (0, "qe"), (0, "qe")], 3),
     # a non-strict boundary condition (p' >= 0 at p = 0) would prove this false formula
     ("x = 0 -> [{x'=1}]-x^2 >= 0", [(0, "implyR", 1), (0, "barrier", 1), (0, "qe"), (0, "qe")], 3),
-    ("x = 1 -> [{x'=-1}]x > 0", [(0, "implyR", 1), (0, "barrier", 1)], 1),
+    # a strict barrier is accepted (sound: see dl.kernel.ode.barrier); its boundary premise
+    # x = 0 ⊢ -1 > 0 is false, so the arithmetic stops the attack
+    ("x = 1 -> [{x'=-1}]x > 0", [(0, "implyR", 1), (0, "barrier", 1), (0, "qe"), (0, "qe")], 3),
+    ("x = 1 -> [{x'=-1}]x = 1", [(0, "implyR", 1), (0, "barrier", 1)], 1),
     ("x = 1 -> [{x'=-1}]1/x >= 0", [(0, "implyR", 1), (0, "barrier", 1)], 1),
     ("x = 1 -> [{x'=-1}]h(x) >= 0", [(0, "implyR", 1), (0, "barrier", 1)], 1),
     ("x = 1 -> [{x'=-1}]x/0 >= 0", [(0, "implyR", 1), (0, "barrier", 1), (0, "qe")], 2),

@@ -149,6 +149,22 @@ def _darboux_cofactor_sympy(p: Term, ode: ODE) -> Term | None:
         return None
 
 
+def darboux_quotient(p: Term, ode: ODE) -> Term | None:
+    """The quotient g of p' by p in polynomial division with remainder (p' = g·p + r), a
+    candidate cofactor of a Darboux *inequality* p' ≥ g·p, which holds when r ≥ 0 — for the
+    kernel's dbx premise to decide (by QE), never assumed here.  None if not polynomial."""
+    try:
+        ps = sympy.expand(to_sympy(p))
+        dp = sympy.expand(lie_derivative(p, ode))
+        gens = sorted(ps.free_symbols | dp.free_symbols, key=lambda s: s.name)
+        if not gens or not ps.is_polynomial(*gens) or not dp.is_polynomial(*gens):
+            return None
+        q, _ = sympy.div(sympy.Poly(dp, *gens), sympy.Poly(ps, *gens))
+        return from_sympy(q.as_expr())
+    except (NotPolynomial, sympy.PolynomialError, TypeError, ValueError):
+        return None
+
+
 def polynomial_solution(ode: ODE, clock: str, initial: dict[str, str]) -> dict[str, Term] | None:
     """Closed-form solutions ``x(s)`` when each right-hand side is a polynomial in already
     solved variables (e.g. ``x'=v, v'=a, t'=1``); ``initial[x]`` names x's initial value.

@@ -190,18 +190,22 @@ def dbx(goal: Sequent, pos: int, g: Term):
 def barrier(goal: Sequent, pos: int):
     """Strict barrier certificate: at the boundary p = 0 the flow points inwards.
     ```
-        Γ, Q ⊢ p≥0, Δ     Γc, Q, p=0 ⊢ p' > 0, Δc
+        Γ, Q ⊢ p~0, Δ     Γc, Q, p=0 ⊢ p' > 0, Δc               (~ is ≥ or >)
       ────────────────────────────────────────────── (barrier)
-                  Γ ⊢ [x'=f&Q] p≥0, Δ
+                  Γ ⊢ [x'=f&Q] p~0, Δ
     ```
-    p is the difference of the comparison's sides (``e ≥ g`` or ``g ≤ e``), a continuous term."""
+    p is the difference of the comparison's sides (``e ~ g`` or ``g ~ e`` flipped), a
+    continuous term.  Why ``>`` too: were p ≤ 0 at some time of a run in Q, then at the first
+    such time t* > 0 p = 0 with p > 0 before, so (p∘φ)'(t*) ≤ 0 — but Q and p = 0 hold at t*,
+    and there the second premise gives p' > 0.  (For ``≥``: after the last time p ≥ 0 before
+    a time with p < 0, p = 0 and p decreases, against p' > 0 the same way.)"""
     f, ode = _ode(goal, pos)
     op, p = _cmp_as_difference(f.body, "barrier")
-    if op != ">=":
-        raise RuleError("barrier proves non-strict inequalities ≥ / ≤")
+    if op not in (">=", ">"):
+        raise RuleError("barrier proves inequalities (≥ ≤ > <), not =")
     _require_continuous(p, frozenset(ode.variables), "barrier")
     ante, succ = _constant_context(goal, pos, bound_vars(ode))
-    return (goal.replace(pos, Cmp(">=", p, Number(0))).add_ante(ode.domain),
+    return (goal.replace(pos, Cmp(op, p, Number(0))).add_ante(ode.domain),
             Sequent(ante + (ode.domain, Cmp("=", p, Number(0))),
                     (Cmp(">", lie_derivative(p, ode), Number(0)),) + succ))
 

@@ -271,18 +271,33 @@ class Tactics(KX5Tactics):
         def run(p):
             f = self.s.sequent(g).at(p)
             if other:
-                cof = self.term(other[0], g)
+                cofs = [self.term(other[0], g)]
             else:
                 if not (isinstance(f, Box) and isinstance(f.program, ODE) and isinstance(f.body, Cmp)):
                     raise TacticFailed("dbx needs [x'=f&Q] p~q")
                 c = f.body
                 diff = Minus(c.left, c.right) if c.op in ("=", ">=", ">") else Minus(c.right, c.left)
                 cof = sympy_bridge.darboux_cofactor(diff, f.program)
-                if cof is None:
+                cofs = [cof] if cof is not None else []
+                if cof is None and c.op != "=":
+                    # an inequality, as KeYmaera X: the quotient of p' by p (p' = g·p + r,
+                    # the premise p' ≥ g·p then asks r ≥ 0), else g = 0 (p' ≥ 0)
+                    from dl.syntax import Number
+                    quotient = sympy_bridge.darboux_quotient(diff, f.program)
+                    cofs = ([quotient] if quotient not in (None, Number(0)) else []) + [Number(0)]
+                if not cofs:
                     raise TacticFailed("no Darboux cofactor found")
-            init, step = self.apply(g, "dbx", p, cof, labels=["dbx init", "Darboux step"])
-            self.close_qe([init, step])
-            return []
+            reasons = []
+            for cof in cofs:
+                try:
+                    with self.s.attempt():
+                        init, step = self.apply(g, "dbx", p, cof,
+                                                labels=["dbx init", "Darboux step"])
+                        self.close_qe([init, step])
+                        return []
+                except TacticFailed as exc:
+                    reasons.append(f"cofactor {pretty(cof)}: {exc}")
+            raise TacticFailed("; ".join(reasons))
         return self.at_some(node, g, run, "R")
 
     def t_barrier(self, node: Call, g: int) -> list[int]:
