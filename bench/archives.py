@@ -329,9 +329,10 @@ def _coarse(text: str) -> str:
 
 
 def _child(path: str, index: int, timeout: float, conn, entry_budget: int | None = None) -> None:
-    from dl.tactics.budget import ENTRY_BUDGET
     from dl.verify import verify_file
-    ENTRY_BUDGET.limit = entry_budget
+    if entry_budget is not None:          # (imported only then: a checkout without it runs too)
+        from dl.tactics.budget import ENTRY_BUDGET
+        ENTRY_BUDGET.limit = entry_budget
     try:
         text, shown = _read(Path(path))
         archive = parse_archive(text, shown)
