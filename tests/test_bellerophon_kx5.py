@@ -239,3 +239,21 @@ def test_dbx_inequality_with_the_quotient_of_a_division_with_remainder():
     # false: x' = -x^2 - 1 reaches 0; no cofactor can make the premise true
     r = _run("x > 0 -> [{x' = -x^2 - 1}]x > 0", "implyR(1); dbx(1)")
     assert r.status == "error" and "cofactor" in r.message
+
+
+def test_branches_labelled_by_the_formula_each_one_gained():
+    r = _run("x = 1 | x = -1 -> x^2 = 1",
+             'implyR(1); orL(-1); <("x = -1": QE, "x = 1": QE)')
+    assert r.status == "proved", r.message
+    r = _run("x > 0 -> x > -1 & x >= 0",
+             'implyR(1); andR(1); <("x >= 0": QE, "x > -1": QE)')
+    assert r.status == "proved", r.message
+    # a label no goal holds is an error that says which labels there were
+    r = _run("x = 1 | x = -1 -> x^2 = 1", 'implyR(1); orL(-1); <("x = 2": QE, "x = 1": QE)')
+    assert r.status == "error" and 'no goal labelled "x = 2"' in r.message
+
+
+def test_equiv_r_branches_labelled_a_and_b_and_not_a_and_not_b():
+    r = _run("x > 0 -> (x > 1 <-> x - 1 > 0)",
+             'implyR(1); equivR(1); <("!x > 1 & !x - 1 > 0": QE, "x > 1 & x - 1 > 0": QE)')
+    assert r.status == "proved", r.message

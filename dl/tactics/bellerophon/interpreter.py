@@ -40,6 +40,7 @@ class Interpreter(Tactics):
         self.lemmas = tuple(lemmas)     # the archive's entries, for useLemma
         self.filename = filename
         self.kx_label: dict[int, str] = {}
+        self.kx_formula_label: dict[int, object] = {}   # equivR's "A&B" / "!A&!B"
         self.kx_order: dict[int, tuple[tuple, tuple]] = {}
         self.kx_positions = True     # read positions in KeYmaera X's sequent order
 
@@ -130,6 +131,8 @@ class Interpreter(Tactics):
             for i, (label, t) in enumerate(cases):
                 g = by_label.get(_canon_label(label))
                 if g is None or g in used:
+                    g = self._goal_with_formula(label, [h for h in goals if h not in used])
+                if g is None or g in used:
                     have = ", ".join(f'"{self.kx_label[h]}"' for h in goals if self.kx_label.get(h))
                     raise _Failed(f'<(...) at line {node.line}:{node.col}: no goal labelled '
                                   f'"{label}" (goals: {have or "unlabelled"})')
@@ -143,6 +146,26 @@ class Interpreter(Tactics):
         for g, t in assigned:
             out.extend(self.run(t, [g]))
         return out
+
+    def _goal_with_formula(self, label: str, goals: list[int]) -> int | None:
+        """KeYmaera X 5 labels the branches of ``orL``, ``andR``, ``cut``, … by the formula
+        each one gained (``<("w=1": …, "w=-1": …)``; ``equivR``'s by ``A&B`` and ``!A&!B``):
+        the first of ``goals`` whose sequent holds ``label`` read as a formula (:func:`_holds`)
+        and that the other goals do not all hold (None if the label is no formula or no goal
+        holds it).  Only which branch runs which tactic depends on it, never a proof step."""
+        try:
+            f = self.formula(StrArg(label), goals[0]) if goals else None
+        except (ParseError, TacticFailed):
+            return None
+        if f is None:
+            return None
+        named = [h for h in goals if self.kx_formula_label.get(h) == f]
+        if named:
+            return named[0]
+        holding = [h for h in goals if _holds(f, self.s.sequent(h))]
+        if not holding or (len(holding) == len(goals) > 1):
+            return None
+        return holding[0]
 
     def using(self, node: Using, g: int) -> list[int]:
         """``t using "f1 :: ... :: nil"``: hide every formula of g that is neither listed nor
@@ -211,7 +234,13 @@ class Interpreter(Tactics):
 
     def apply(self, g: int, rule: str, *args, labels=None, kx=None) -> list[int]:
         before = self.kx_sequent(g)
+        eq = self.s.sequent(g).at(args[0]) if rule == "equivR" else None
         ids = self.s.apply(g, rule, *args, labels=labels)
+        if eq is not None and len(ids) == 2:
+            # KeYmaera X labels ↔R's premises "A&B" and "!A&!B" (whatever they hold)
+            from dl.syntax import And, Not
+            self.kx_formula_label[ids[0]] = And(eq.left, eq.right)
+            self.kx_formula_label[ids[1]] = And(Not(eq.left), Not(eq.right))
         if kx:
             for h, lab in zip(ids, kx):
                 self.kx_label[h] = lab
@@ -335,6 +364,21 @@ class Interpreter(Tactics):
         for h in goals:
             if not self.s.qe(h):
                 raise TacticFailed(f"QE: {self.s.notes.get(h, 'arithmetic failed')}")
+
+
+def _holds(f, seq) -> bool:
+    """Whether a branch label f describes sequent seq: f is one of its formulas, or a
+    conjunction of facts of it (a conjunct ``X`` in the antecedent, ``!X`` with X in the
+    succedent)."""
+    from dl.syntax import And, Not
+    if f in seq.ante or f in seq.succ:
+        return True
+
+    def fact(x) -> bool:
+        if isinstance(x, And):
+            return fact(x.left) and fact(x.right)
+        return x in seq.ante or (isinstance(x, Not) and x.arg in seq.succ)
+    return isinstance(f, And) and fact(f)
 
 
 #: the tactic names the interpreter runs (besides nil/skip, doall, ?(t), t*, t | s, <( .. ))
