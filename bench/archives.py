@@ -2,7 +2,7 @@ r"""Benchmark over a folder of other people's archives: how many entries we read
 
     .venv/bin/python bench/archives.py DIR [--jobs N] [--budget SECONDS] [--timeout SECONDS]
                                           [--entry-budget STEPS] [--sample N [--seed S]]
-                                          [--list] [--json FILE]
+                                          [--list] [--json FILE] [--report JSON]
 
 Every ``.kyx``/``.kya``/``.key`` file under DIR is read; each of its entries is verified as
 ``dl verify FILE`` would (its Bellerophon tactic, falling back to ``auto``), in a process of
@@ -23,6 +23,8 @@ counterexamples), the median and maximum time per entry, and a **soundness alarm
 proved entry whose file or entry name says it is false (``false``, ``unsound``, ``cex``,
 ``counterexample``, ``wrong``, ``bad``) or that sits under a ``negative`` folder — each must
 be looked at by hand.
+
+``--report JSON`` prints the report of a run saved with ``--json`` again (no entry is run).
 
 Timings are printed, never asserted.
 
@@ -435,6 +437,9 @@ def run(jobs, budget: float, timeout: float, njobs: int, progress: bool,
 
 def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
     out = out or sys.stdout            # looked up now: a test may have replaced it
+    for r in rows:                      # an over-budget entry's first open goal says less
+        if r["status"] == "over budget":
+            r["reason"] = "entry budget"
     nfiles = len({r["file"] for r in rows}) + len(unread)
     n_unread_entries = sum(u["entries"] for u in unread)
     total = len(rows) + n_unread_entries
@@ -527,7 +532,13 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="the sample's seed (default 0)")
     ap.add_argument("--list", action="store_true", help="print every entry as it finishes")
     ap.add_argument("--json", type=Path, help="also write every row to this file")
+    ap.add_argument("--report", type=Path, metavar="JSON",
+                    help="only print the report of rows saved earlier with --json")
     args = ap.parse_args(argv)
+    if args.report:
+        saved = json.loads(args.report.read_text())
+        report(args.dir, saved["rows"], saved["unread"])
+        return 0
     if not args.dir.is_dir():
         print(f"{args.dir}: not a directory", file=sys.stderr)
         return 2
