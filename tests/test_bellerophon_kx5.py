@@ -257,3 +257,10 @@ def test_equiv_r_branches_labelled_a_and_b_and_not_a_and_not_b():
     r = _run("x > 0 -> (x > 1 <-> x - 1 > 0)",
              'implyR(1); equivR(1); <("!x > 1 & !x - 1 > 0": QE, "x > 1 & x - 1 > 0": QE)')
     assert r.status == "proved", r.message
+
+
+def test_hide_facts_about_hides_what_mentions_the_names():
+    r = _run("x > 0 & y > 0 -> x > 0", 'implyR(1); andL(-1); hideFactsAbout("y::nil"); id')
+    assert r.status == "proved", r.message
+    r = _run("x > 0 & y > 0 -> x > 0", 'implyR(1); andL(-1); hideFactsAbout("x"); QE')
+    assert r.status == "error"

@@ -1,5 +1,5 @@
 """More of KeYmaera X 5's tactics, each over our kernel: ``cohideR``/``cohideL``/``cohide``,
-``simplify``/``fullSimplify`` (a no-op), ``propAuto``, ``closeT``, ``dWplus``, ``ODEinv``,
+``simplify``/``fullSimplify``, ``propAuto``, ``hideFactsAbout``, ``closeT``, ``dWplus``, ``ODEinv``,
 ``edit``/``transform``, ``allL2R``/``allR2L``, ``useLemma`` and ``boxd``.
 
 Rewriting tactics (``edit``, ``transform``, ``allL2R``) are a ``cut`` of the new formula and
@@ -56,6 +56,19 @@ class KX5Tactics:
             except TacticFailed:
                 return [g]
         return self.at_some(node, g, run, "RL")
+
+    def t_hideFactsAbout(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``hideFactsAbout("x::y::nil")``: hide every antecedent formula that mentions one
+        of the variables (weakening)."""
+        other, _ = self.split_args(node)
+        if len(other) != 1 or not isinstance(other[0], StrArg):
+            raise TacticFailed('hideFactsAbout takes "x::y::nil"')
+        names = {n.strip() for n in other[0].text.split("::")} - {"nil", ""}
+        seq = self.s.sequent(g)
+        keep = tuple(-(i + 1) for i, f in enumerate(seq.ante) if not (free_vars(f) & names))
+        if len(keep) == len(seq.ante):
+            return [g]
+        return self.apply(g, "weaken", keep, tuple(range(1, len(seq.succ) + 1)))
 
     def t_propAuto(self: "Interpreter", node: Call, g: int) -> list[int]:
         """``propAuto``: propositional reasoning that must close the goal."""
@@ -206,7 +219,8 @@ class KX5Tactics:
 KX5_TACTICS: dict[str, tuple[str, str]] = {
     "cohideR": ("t_cohide", "R"), "cohideL": ("t_cohide", "L"), "cohide": ("t_cohide", "RL"),
     "simplify": ("t_simplify", ""), "fullSimplify": ("t_simplify", ""),
-    "propAuto": ("t_propAuto", ""),
+    "propAuto": ("t_propAuto", ""), "hideFactsAbout": ("t_hideFactsAbout", ""),
+    "expandAll": ("t_noop", ""),        # definitions are expanded when the entry is read
     "edit": ("t_edit", "RL"), "transform": ("t_edit", "RL"),
     "allL2R": ("t_rewrite_equality", "L"), "allR2L": ("t_rewrite_equality", "L"),
     "useLemma": ("t_useLemma", ""),
