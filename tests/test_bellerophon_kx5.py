@@ -248,9 +248,15 @@ def test_branches_labelled_by_the_formula_each_one_gained():
     r = _run("x > 0 -> x > -1 & x >= 0",
              'implyR(1); andR(1); <("x >= 0": QE, "x > -1": QE)')
     assert r.status == "proved", r.message
-    # a label no goal holds is an error that says which labels there were
-    r = _run("x = 1 | x = -1 -> x^2 = 1", 'implyR(1); orL(-1); <("x = 2": QE, "x = 1": QE)')
-    assert r.status == "error" and 'no goal labelled "x = 2"' in r.message
+    # formula labels no goal holds take the goals left in order (a wrong pairing fails)
+    r = _run("x = 1 | x = -1 -> x^2 = 1",
+             'implyR(1); orL(-1); <("[y:=1;]x = 1": QE, "[y:=2;]x = -1": QE)')
+    assert r.status == "proved", r.message
+    r = _run("x = 1 | x = -1 -> x > 0", 'implyR(1); orL(-1); <("x = 2": QE, "x = 3": QE)')
+    assert r.status == "error" and "counterexample" in r.message
+    # a word label no goal has is an error that says which labels there were
+    r = _run("x = 1 | x = -1 -> x^2 = 1", 'implyR(1); orL(-1); <("Left": QE, "x = 1": QE)')
+    assert r.status == "error" and 'no goal labelled "Left"' in r.message
 
 
 def test_equiv_r_branches_labelled_a_and_b_and_not_a_and_not_b():

@@ -128,16 +128,27 @@ class Interpreter(Tactics):
                     by_label.setdefault(_canon_label(lab), g)
             assigned: list[tuple[int, object]] = []
             used: set[int] = set()
+            unmatched: list[tuple[str, object]] = []
             for i, (label, t) in enumerate(cases):
                 g = by_label.get(_canon_label(label))
                 if g is None or g in used:
                     g = self._goal_with_formula(label, [h for h in goals if h not in used])
                 if g is None or g in used:
-                    have = ", ".join(f'"{self.kx_label[h]}"' for h in goals if self.kx_label.get(h))
-                    raise _Failed(f'<(...) at line {node.line}:{node.col}: no goal labelled '
-                                  f'"{label}" (goals: {have or "unlabelled"})')
+                    unmatched.append((label, t))
+                    continue
                 used.add(g)
                 assigned.append((g, t))
+            # formula labels that no goal holds (KeYmaera X's unfold keeps [a:=e] boxes that
+            # ours executes): the goals left, in order — only the routing of branches
+            # depends on it, and a wrong one fails; a word label ("Use") never pairs so
+            left = [h for h in goals if h not in used]
+            if unmatched and all(self._is_formula(lab, left[0]) for lab, _ in unmatched):
+                assigned.extend(zip(left, (t for _, t in unmatched)))
+            elif unmatched:
+                label = unmatched[0][0]
+                have = ", ".join(f'"{self.kx_label[h]}"' for h in goals if self.kx_label.get(h))
+                raise _Failed(f'<(...) at line {node.line}:{node.col}: no goal labelled '
+                              f'"{label}" (goals: {have or "unlabelled"})')
             order = {g: i for i, g in enumerate(goals)}
             assigned.sort(key=lambda p: order[p[0]])
         else:
@@ -146,6 +157,16 @@ class Interpreter(Tactics):
         for g, t in assigned:
             out.extend(self.run(t, [g]))
         return out
+
+    def _is_formula(self, label: str, g: int) -> bool:
+        """Whether a branch label reads as a formula with an operator (not a word)."""
+        if label.strip().replace(" ", "").isalnum():
+            return False
+        try:
+            self.formula(StrArg(label), g)
+            return True
+        except (ParseError, TacticFailed):
+            return False
 
     def _goal_with_formula(self, label: str, goals: list[int]) -> int | None:
         """KeYmaera X 5 labels the branches of ``orL``, ``andR``, ``cut``, … by the formula
