@@ -28,6 +28,7 @@ from dl.kernel.proof import (  # noqa: F401
 )
 from dl.kernel import arithmetic, ode, programs, propositional, quantifiers  # noqa: F401,E402
 from dl.kernel import congruence  # noqa: F401,E402
+from dl.kernel import ode_diamond  # noqa: F401,E402
 from dl.kernel.arithmetic import arithmetic_obligation, qe  # noqa: F401,E402
 from dl.kernel.ode import derive, lie_derivative, lie_derivative_formula  # noqa: F401,E402
 

@@ -1,0 +1,1 @@
+"""Vacuity checks: a proof that says nothing about the system is reported, never passed off as safety (#22)."""

@@ -1,0 +1,238 @@
+"""Non-blocking, proved: a kernel proof that the loop's ODE can always run until the next
+decision, so the safety theorem is not bought by a domain that stops time (issue #22, 1e).
+
+For an entry ``P -> [{ctrl; plant}*]S`` whose plant has a clock (``t'=1``, ``t <= T`` in its
+domain Q), with J the loop invariant (its ``@invariant`` annotation and the precondition's
+constant facts, or else P itself), it proves one of
+
+    (direct)       J -> [ctrl] <plant & Q> t >= T
+    (environment)  J -> [ctrl] (<env & Qe> t >= T  ->  <plant & Q> t >= T)
+
+The first says: from every state of the invariant, whatever the controller chooses, the
+plant can evolve inside its domain for the whole period.  The second is for a plant part of
+which is the environment (the leader): its own choices (``la := *``) may stop its own motion,
+and what is proved is that the controlled robot never stops time before the environment does.
+``env`` is the environment's part of the ODE — the equations driven by a variable the loop
+body chooses nondeterministically (``x := *``) and those driven by them — and ``Qe`` the
+conjuncts of Q about those variables and the clock only.
+
+Each formula is proved by :mod:`dl.tactics.ode_diamond` through the kernel; "proved" is said
+only when the kernel's Provable has no open premise and its conclusion is the formula in
+``detail``.  Anything else is "not shown", with what stopped the proof.  "Not shown" is no
+time-lock: the formula may be false (a braking follower whose domain ``fv >= 0`` ends the
+period when it stops), or true but out of reach of these rules (a leader on arcs: no
+polynomial solution).
+"""
+from __future__ import annotations
+
+from dl.kernel import Provable
+from dl.records import record
+from dl.semantics import bound_vars, free_vars
+from dl.syntax import (
+    ODE, And, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Number,
+    Program, Var, conj,
+)
+from dl.tactics.core import ProofSession, TacticFailed
+from dl.tactics.ode_diamond import clock_witness, prove_follows, prove_reach, run_discrete
+
+PROVED, NOT_SHOWN = "proved", "not shown"
+
+
+@record(frozen=True, uncompared=("provable",))
+class NonBlocking:
+    """What :func:`nonblocking` established: ``status`` "proved" (``detail`` is the formula
+    proved, ``provable`` the kernel's proof of it) or "not shown" (``detail`` says why,
+    ``provable`` is None)."""
+    __slots__ = ("status", "detail", "provable")
+    status: str
+    detail: str
+    provable: Provable | None
+
+    def __init__(self, status: str, detail: str, provable: Provable | None = None) -> None:
+        if status not in (PROVED, NOT_SHOWN):
+            raise ValueError(f"unknown non-blocking status {status!r}")
+        if status == PROVED and (provable is None or not provable.proved):
+            raise ValueError("'proved' needs a kernel proof with no open premise")
+        object.__setattr__(self, "status", status)
+        object.__setattr__(self, "detail", detail)
+        object.__setattr__(self, "provable", provable)
+
+
+class _NotApplicable(Exception):
+    pass
+
+
+def nonblocking(problem: Formula, timeout: float) -> NonBlocking:
+    """Prove that the loop of ``problem`` (an entry's expanded Problem) cannot time-lock;
+    ``timeout`` is each arithmetic question's budget (seconds, as ``--timeout``)."""
+    try:
+        loop, pre, ctrl, plant, clock, bound = _shape(problem)
+    except _NotApplicable as exc:
+        return NonBlocking(NOT_SHOWN, str(exc))
+    j = _invariant(loop, pre)
+    post = Cmp(">=", Var(clock), bound)
+    why = []
+    direct = _under(j, ctrl, Diamond(plant, post))
+    result = _attempt(direct, timeout, lambda s, g: prove_reach(s, g, clock_witness(post)))
+    if result.status == PROVED:
+        return result
+    why.append(f"direct form J -> [ctrl]<plant & Q>{post} not proved: {result.detail}")
+    try:
+        env = _environment(ctrl, plant, clock)
+    except _NotApplicable as exc:
+        why.append(f"no environment form: {exc}")
+    else:
+        follows = _under(j, ctrl, Imply(Diamond(env, post), Diamond(plant, post)))
+        result = _attempt(follows, timeout, prove_follows)
+        if result.status == PROVED:
+            return result
+        why.append(f"environment form J -> [ctrl](<env & Qe>{post} -> <plant & Q>{post}) "
+                   f"with env {{{', '.join(env.variables)}}} not proved: {result.detail}")
+    return NonBlocking(NOT_SHOWN, "; ".join(why))
+
+
+def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
+    """Prove ``formula`` (``J -> [ctrl] X``): the discrete part symbolically, then
+    ``at_plant`` on each path's ``X``; a path whose plant step fails may still close by
+    arithmetic (its tests contradict one another)."""
+    session = ProofSession(formula, timeout=timeout)
+    (g,) = session.apply(0, "implyR", 1)
+    try:
+        leaves = run_discrete(session, g) if isinstance(session.sequent(g).at(1), Box) else [g]
+    except TacticFailed as exc:
+        return NonBlocking(NOT_SHOWN, str(exc))
+    problems = []
+    for leaf in leaves:
+        snap = session.snapshot()
+        before = set(session.goals())
+        failed = ""
+        try:
+            at_plant(session, leaf)
+        except TacticFailed as exc:
+            failed = f"{session.label(leaf) or 'the plant'}: {exc}"
+        made = set(session.goals()) - before
+        if not failed and not made:
+            continue
+        if not failed:
+            failed = "; ".join(f"{session.label(h) or 'the plant'}: "
+                               f"{session.notes.get(h, 'not proved')}" for h in sorted(made))
+        session.restore(snap)
+        if not session.qe(leaf, "this path's tests contradict one another", record=False):
+            session.leave_open(leaf, failed)
+            problems.append(failed)
+    if session.proved and session.provable.conclusion.succ == (formula,):
+        return NonBlocking(PROVED, str(formula), session.provable)
+    if not problems:
+        problems = [f"{o.label}: {o.reason}" for o in session.open_goals()]
+    return NonBlocking(NOT_SHOWN, "; ".join(problems[:2]) + (" …" if len(problems) > 2 else ""))
+
+
+# ───────────────────────────── the entry's shape ─────────────────────────────
+
+def _shape(problem: Formula):
+    """``P -> [{ctrl; plant}*]S`` with a discrete ``ctrl`` and an ODE ``plant`` with a clock
+    ``t'=1`` bounded by ``t <= T`` in its domain."""
+    if not (isinstance(problem, Imply) and isinstance(problem.right, Box)
+            and isinstance(problem.right.program, Loop)):
+        raise _NotApplicable("the Problem is not of the form P -> [{body}*]S")
+    loop = problem.right.program
+    steps = _sequence(loop.body)
+    plant = steps[-1]
+    if not isinstance(plant, ODE):
+        raise _NotApplicable("the loop body does not end with an ODE")
+    for s in steps[:-1]:
+        if not _discrete(s):
+            raise _NotApplicable(f"the loop body's part before its last ODE is not discrete: {s}")
+    ctrl = None
+    for s in reversed(steps[:-1]):
+        ctrl = s if ctrl is None else Compose(s, ctrl)
+    odevars = set(plant.variables)
+    for clock, rhs in plant.equations:
+        if rhs != Number(1):
+            continue
+        for c in _conjuncts(plant.domain):
+            bound = _upper_bound(c, clock)
+            if bound is not None and not free_vars(bound) & odevars:
+                # the annotations are hints for the safety proof: not part of the formula
+                return loop, problem.left, ctrl, ODE(plant.equations, plant.domain), clock, bound
+    raise _NotApplicable("the ODE has no clock t'=1 with a bound t <= T in its domain")
+
+
+def _sequence(a: Program) -> list[Program]:
+    if isinstance(a, Compose):
+        return _sequence(a.first) + _sequence(a.second)
+    return [a]
+
+
+def _discrete(a: Program) -> bool:
+    match a:
+        case Compose(first, second) | Choice(first, second):
+            return _discrete(first) and _discrete(second)
+        case Loop() | ODE():
+            return False
+    return True
+
+
+def _upper_bound(c: Formula, clock: str):
+    if isinstance(c, Cmp) and c.op == "<=" and c.left == Var(clock):
+        return c.right
+    if isinstance(c, Cmp) and c.op == ">=" and c.right == Var(clock):
+        return c.left
+    return None
+
+
+def _conjuncts(f: Formula) -> list[Formula]:
+    return _conjuncts(f.left) + _conjuncts(f.right) if isinstance(f, And) else [f]
+
+
+def _invariant(loop: Loop, pre: Formula) -> Formula:
+    """What holds at every loop iteration, as the loop rule gives it: the ``@invariant``
+    annotation and the precondition's facts about variables the loop never changes — or,
+    without an annotation, the precondition (then only the first iteration is covered)."""
+    if not loop.invariants:
+        return pre
+    changed = bound_vars(loop)
+    facts = [c for j in loop.invariants for c in _conjuncts(j)]
+    facts += [c for c in _conjuncts(pre) if not free_vars(c) & changed and c not in facts]
+    return conj(facts)
+
+
+def _under(j: Formula, ctrl: Program | None, x: Formula) -> Formula:
+    return Imply(j, x if ctrl is None else Box(ctrl, x))
+
+
+def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
+    """The environment's part of the plant: the equations driven by a variable ``ctrl``
+    chooses by ``x := *`` and those driven by them, with the clock; its domain the conjuncts
+    of Q that mention no other ODE variable."""
+    chosen = _chosen(ctrl) if ctrl is not None else set()
+    if not chosen:
+        raise _NotApplicable("the loop body chooses nothing nondeterministically")
+    odevars = set(plant.variables)
+    env = {x for x, e in plant.equations if free_vars(e) & chosen}
+    while True:
+        more = {x for x, e in plant.equations if free_vars(e) & env} - env
+        if not more:
+            break
+        env |= more
+    env.add(clock)
+    for x in env:
+        reads = free_vars(plant.rhs(x)) & odevars - env
+        if reads:
+            raise _NotApplicable(f"the environment's {x}' reads {', '.join(sorted(reads))}")
+    if env >= odevars:
+        raise _NotApplicable("every ODE variable belongs to the environment")
+    domain = conj([c for c in _conjuncts(plant.domain) if free_vars(c) & odevars <= env])
+    return ODE(tuple((x, e) for x, e in plant.equations if x in env), domain)
+
+
+def _chosen(a: Program) -> set[str]:
+    match a:
+        case AssignAny(name=x):
+            return {x}
+        case Compose(first, second) | Choice(first, second):
+            return _chosen(first) | _chosen(second)
+    return set()
+
+
+__all__ = ["NonBlocking", "nonblocking", "PROVED", "NOT_SHOWN"]
