@@ -29,7 +29,7 @@ from dl.tactics.core import ProofSession
 PREMISES = {
     "close": 0, "close_true": 0, "close_false": 0, "qe": 0,
     "andR": 2, "orL": 2, "implyL": 2, "equivL": 2, "equivR": 2, "cut": 2, "dC": 2, "dI": 2,
-    "dbx": 2, "barrier": 2, "monotone": 2, "loop": 3, "CE": 2, "CMon": 2,
+    "dbx": 2, "barrier": 2, "monotone": 2, "loop": 3, "CE": 2, "CMon": 2, "diamond_refine": 2,
 }
 
 # kernel rules written under their own name: KeYmaera X has a tactic of that name with the
@@ -45,6 +45,9 @@ NOT_KEYMAERA_X = {
           "context hidden, and CEat takes a proved fact, not a formula",
     "CMon": "KeYmaera X's CMon works on an implication C{A} -> C{B} with the context hidden",
     "dropODE": "KeYmaera X's dGi drops only the left-most equations of an ODE",
+    "diamond_solve": "KeYmaera X's solve on a diamond leaves a premise of another shape",
+    "diamond_refine": "no KeYmaera X tactic with these premises is known to this exporter",
+    "diamond_ghost": "no KeYmaera X tactic drops affine equations under a diamond",
 }
 
 # KeYmaera X branch labels, in our kernel's premise order (the tactic is written in KeYmaera X's

@@ -153,6 +153,14 @@ ACCEPT = [
      (S(["x>0"], ["\\exists y [{x'=-x, y'=x^2*y+1/c & c>0}]x>0"]),)),
     ("dropODE", S(["x>=0"], ["[{x'=1, y'=1/y & x>=0}]x>=0", "d>0"]), (1, ("y",)),
      (S(["x>=0"], ["[{x'=1 & x>=0}]x>=0", "d>0"]),)),
+    # ODEs under a diamond (more in test_kernel_ode_diamond.py)
+    ("diamond_solve", S(["t=0"], ["<{x'=v, t'=1 & t<=1}>t>=1", "d>0"]),
+     (1, "s", "u", (("x", T("x+v*s")), ("t", T("t+s")))),
+     (S(["t=0"], ["\\exists s (s>=0 & \\forall u (0<=u & u<=s -> t+u<=1) & t+s>=1)", "d>0"]),)),
+    ("diamond_refine", S(["x=0"], ["<{x'=1 & x>=0}>x>=1"]), (1, F("true")),
+     (S(["x=0"], ["<{x'=1 & true}>x>=1"]), S(["x=0"], ["[{x'=1 & true}]x>=0"]))),
+    ("diamond_ghost", S([], ["<{x'=1, y'=x*y & x<=1}>x>=1", "d>0"]), (1, ("y",)),
+     (S([], ["<{x'=1 & x<=1}>x>=1", "d>0"]),)),
     ("dbx", S(["x>0"], ["[{x'=-x}]x>0"]), (1, T("-1")),
      (S(["x>0", "true"], ["x-0>0"]), S(["true"], ["-x-0>=-1*(x-0)"]))),
     ("dbx", S(["x=0"], ["[{x'=x*y}]x=0"]), (1, T("y")),
@@ -304,6 +312,13 @@ REFUSE = [
     ("dropODE", S([], ["[{x'=1, y'=1}]x>0"]), (1, ())),                   # nothing dropped
     ("dropODE", S([], ["[{x'=1, y'=1}]x>0"]), (1, ("z",))),               # not in the ODE
     ("dropODE", S([], ["[{x'=1, y'=1}]x>0"]), (1, "y")),                  # a name, not names
+    ("diamond_solve", S([], ["<{x'=v}>x>=1"]), (1, "s", "u", (("x", T("x+s")),))),   # wrong
+    ("diamond_solve", S([], ["<{x'=x^2}>x>=3"]), (1, "s", "u", (("x", T("x+x^2*s")),))),
+    ("diamond_solve", S([], ["[{x'=1}]x>=1"]), (1, "s", "u", (("x", T("x+s")),))),   # a box
+    ("diamond_refine", S([], ["<{x'=1 & x>=0}>x>=1"]), (1, F("[{x'=1}]x>=0"))),
+    ("diamond_refine", S(["<{x'=1 & x>=0}>x>=1"], []), (-1, F("true"))),
+    ("diamond_ghost", S([], ["<{x'=x^2, t'=1}>t>=1"]), (1, ("x",))),      # x can blow up
+    ("diamond_ghost", S([], ["<{x'=1, t'=1 & x<=0}>t>=1"]), (1, ("x",))),  # x in Q
     ("dropODE", S(["[{x'=1, y'=1}]x>0"], []), (-1, ("y",))),              # wrong side
     ("dropODE", S([], ["[x:=1;]x>0"]), (1, ("x",))),                      # not an ODE
     ("dbx", S(["x>0"], ["[{x'=-x}]x>0"]), (1, T("1/x"))),                 # divisor changes
@@ -785,8 +800,13 @@ def _candidate_args(rule: str, seq: Sequent):
         return [(p, f) for p in pos for f in _FORMULAS]
     if rule == "dG":
         return [(p, "y", a, b) for p in pos for a in _TERMS[:3] for b in _TERMS[:2]]
-    if rule == "dropODE":
+    if rule in ("dropODE", "diamond_ghost"):
         return [(p, (v,)) for p in pos for v in ("x", "y")]
+    if rule == "diamond_solve":        # the solution of x'=c for every constant c tried
+        return [(p, "s", "u", (("x", Plus(Var("x"), Times(t, Var("s")))),))
+                for p in pos for t in _TERMS[:3]]
+    if rule == "diamond_refine":
+        return [(p, f) for p in pos for f in _FORMULAS]
     if rule == "weaken":     # drop one formula, as hide does (more would only widen the search)
         return [(tuple(a for a in pos if a < 0 and a != p),
                  tuple(s for s in pos if s > 0 and s != p)) for p in pos]
@@ -796,7 +816,8 @@ def _candidate_args(rule: str, seq: Sequent):
 
 
 _KNOWN_ARGS = {"close", "cut", "ghost", "allL", "existsR", "existsR_assign", "dbx", "monotone",
-               "loop", "dC", "dG", "qe", "weaken"}
+               "loop", "dC", "dG", "qe", "weaken", "diamond_solve", "diamond_refine",
+               "diamond_ghost"}
 
 
 # The search below is exhaustive: every rule of RULES with every candidate argument, on every
