@@ -131,8 +131,12 @@ def prove_reach(session: ProofSession, g: int, witness: Term) -> None:
 def prove_follows(session: ProofSession, g: int) -> None:
     """Prove ``<env&Qe>P -> <full&Q>P`` at succedent position 1 of ``g``, where ``env`` is
     ``full`` without some equations (in the same order) and ``Qe`` is part of ``Q``: refine
-    ``Q`` to ``Qe`` (its box premise by ``auto``), drop the other equations, close."""
-    from dl.tactics.auto import auto
+    ``Q`` to ``Qe``, drop the other equations, close.  The refinement's box premise
+    ``[full & Qe]Q`` is tried conjunct by conjunct with auto's ODE invariant methods (dI,
+    Darboux, barrier, the solution), not auto's whole search of candidate cuts: a domain atom
+    the controller keeps true is inductive on its own, and a time-locked model's atom is not
+    invariant at all, which the whole search would spend long to find out."""
+    from dl.tactics.auto import prove_ode_invariant
     f = session.sequent(g).at(1)
     if not (isinstance(f, Imply) and isinstance(f.left, Diamond) and isinstance(f.right, Diamond)
             and isinstance(f.left.program, ODE) and isinstance(f.right.program, ODE)):
@@ -142,7 +146,11 @@ def prove_follows(session: ProofSession, g: int) -> None:
     if full.domain != env.domain:
         g, box = session.apply(g, "diamond_refine", 1, env.domain,
                                labels=["environment's domain", "the rest of the domain stays true"])
-        auto(session, box)
+        session.in_auto += 1            # auto's way of asking questions (dl.tactics.questions)
+        try:
+            prove_ode_invariant(session, box, 1)
+        finally:
+            session.in_auto -= 1
     drop = tuple(x for x in full.variables if x not in env.variables)
     (g,) = session.apply(g, "diamond_ghost", 1, drop, labels=["drop " + ", ".join(drop)])
     seq = session.sequent(g)

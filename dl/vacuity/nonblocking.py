@@ -97,6 +97,10 @@ def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
     arithmetic (its tests contradict one another)."""
     session = ProofSession(formula, timeout=timeout)
     (g,) = session.apply(0, "implyR", 1)
+    # J's conjuncts one by one: the ODE rules keep only the facts that mention nothing the
+    # ODE changes, and J as one formula mentions everything
+    while ands := session.sequent(g).ante_positions(And):
+        (g,) = session.apply(g, "andL", -(ands[0] + 1))
     try:
         leaves = run_discrete(session, g) if isinstance(session.sequent(g).at(1), Box) else [g]
     except TacticFailed as exc:
@@ -109,12 +113,12 @@ def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
         try:
             at_plant(session, leaf)
         except TacticFailed as exc:
-            failed = f"{session.label(leaf) or 'the plant'}: {exc}"
+            failed = f"{_short(session.label(leaf))}: {exc}"
         made = set(session.goals()) - before
         if not failed and not made:
             continue
         if not failed:
-            failed = "; ".join(f"{session.label(h) or 'the plant'}: "
+            failed = "; ".join(f"{_short(session.label(h))}: "
                                f"{session.notes.get(h, 'not proved')}" for h in sorted(made))
         session.restore(snap)
         if not session.qe(leaf, "this path's tests contradict one another", record=False):
@@ -125,6 +129,13 @@ def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
     if not problems:
         problems = [f"{o.label}: {o.reason}" for o in session.open_goals()]
     return NonBlocking(NOT_SHOWN, "; ".join(problems[:2]) + (" …" if len(problems) > 2 else ""))
+
+
+def _short(label: str) -> str:
+    """A goal's label as the path through the controller's choices and the last two steps."""
+    parts = label.split(" › ") if label else []
+    path = [p for p in parts[:-2] if p.startswith("choice ")]
+    return " › ".join(path + parts[-2:]) or "the plant"
 
 
 # ───────────────────────────── the entry's shape ─────────────────────────────
