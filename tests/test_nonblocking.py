@@ -132,3 +132,13 @@ def test_the_record_refuses_a_proved_without_a_proof():
     from dl.kernel import Provable
     with pytest.raises(ValueError):
         NonBlocking(PROVED, "x>0", Provable.start(Sequent((), (parse_formula("x>0"),))))
+
+
+def test_the_weakest_J_that_proves_is_used():
+    # intermediate: the loop's constants alone (true at every iteration) prove it
+    (r,) = [nonblocking(p, 10.0) for p in _problems((ROOT / "models/intermediate.kyx").read_text())]
+    j = r.provable.conclusion.succ[0].left
+    assert str(j) == "A > 0 & B > 0 & T > 0 & minr > 0 & minfd > 0 & maxfd > minfd"
+    # the saturating controller needs the annotation fv <= V
+    (r,) = [nonblocking(p, 10.0) for p in _problems(_entry(PLANTED["saturates"][0]))]
+    assert "fv <= V" in str(r.provable.conclusion.succ[0].left)

@@ -2,13 +2,18 @@
 decision, so the safety theorem is not bought by a domain that stops time (issue #22, 1e).
 
 For an entry ``P -> [{ctrl; plant}*]S`` whose plant has a clock (``t'=1``, ``t <= T`` in its
-domain Q), with J the loop invariant (its ``@invariant`` annotation and the precondition's
-constant facts, or else P itself), it proves one of
+domain Q), it proves one of
 
     (direct)       J -> [ctrl] <plant & Q> t >= T
     (environment)  J -> [ctrl] (<env & Qe> t >= T  ->  <plant & Q> t >= T)
 
-The first says: from every state of the invariant, whatever the controller chooses, the
+with J, tried in this order: the precondition's facts about variables the loop never changes
+(they hold at every iteration, so a proof from them covers every reachable state, whatever
+invariant the safety proof used); then the loop's ``@invariant`` annotation with those facts,
+or without an annotation the precondition itself (which covers the first iteration, and every
+iteration only if P is an invariant — not checked here).  ``detail`` shows the J used.
+
+The first says: from every state of J, whatever the controller chooses, the
 plant can evolve inside its domain for the whole period.  The second is for a plant part of
 which is the environment (the leader): its own choices (``la := *``) may stop its own motion,
 and what is proved is that the controlled robot never stops time before the environment does.
@@ -69,19 +74,22 @@ def nonblocking(problem: Formula, timeout: float) -> NonBlocking:
         loop, pre, ctrl, plant, clock, bound = _shape(problem)
     except _NotApplicable as exc:
         return NonBlocking(NOT_SHOWN, str(exc))
-    j = _invariant(loop, pre)
     post = Cmp(">=", Var(clock), bound)
-    why = []
-    direct = _under(j, ctrl, Diamond(plant, post))
-    result = _attempt(direct, timeout, lambda s, g: prove_reach(s, g, clock_witness(post)))
-    if result.status == PROVED:
-        return result
-    why.append(f"direct form J -> [ctrl]<plant & Q>{post} not proved: {result.detail}")
     try:
         env = _environment(ctrl, plant, clock)
     except _NotApplicable as exc:
-        why.append(f"no environment form: {exc}")
-    else:
+        env, no_env = None, str(exc)
+    why: list[str] = []
+    for j in _invariants(loop, pre):
+        why = []
+        direct = _under(j, ctrl, Diamond(plant, post))
+        result = _attempt(direct, timeout, lambda s, g: prove_reach(s, g, clock_witness(post)))
+        if result.status == PROVED:
+            return result
+        why.append(f"direct form J -> [ctrl]<plant & Q>{post} not proved: {result.detail}")
+        if env is None:
+            why.append(f"no environment form: {no_env}")
+            continue
         follows = _under(j, ctrl, Imply(Diamond(env, post), Diamond(plant, post)))
         result = _attempt(follows, timeout, prove_follows)
         if result.status == PROVED:
@@ -196,16 +204,18 @@ def _conjuncts(f: Formula) -> list[Formula]:
     return _conjuncts(f.left) + _conjuncts(f.right) if isinstance(f, And) else [f]
 
 
-def _invariant(loop: Loop, pre: Formula) -> Formula:
-    """What holds at every loop iteration, as the loop rule gives it: the ``@invariant``
-    annotation and the precondition's facts about variables the loop never changes — or,
-    without an annotation, the precondition (then only the first iteration is covered)."""
-    if not loop.invariants:
-        return pre
+def _invariants(loop: Loop, pre: Formula) -> list[Formula]:
+    """The J to try, weakest first.  First the precondition's facts about variables the loop
+    never changes (true at every iteration whatever the loop's invariant is: a proof from
+    them covers every reachable state).  Then what the loop rule gives: the ``@invariant``
+    annotation with those facts — or, without an annotation, the precondition itself (then
+    only the first iteration is covered)."""
     changed = bound_vars(loop)
+    constant = [c for c in _conjuncts(pre) if not free_vars(c) & changed]
+    if not loop.invariants:
+        return [conj(constant), pre]
     facts = [c for j in loop.invariants for c in _conjuncts(j)]
-    facts += [c for c in _conjuncts(pre) if not free_vars(c) & changed and c not in facts]
-    return conj(facts)
+    return [conj(constant), conj(facts + [c for c in constant if c not in facts])]
 
 
 def _under(j: Formula, ctrl: Program | None, x: Formula) -> Formula:
