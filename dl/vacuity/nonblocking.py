@@ -71,6 +71,13 @@ def nonblocking(problem: Formula, timeout: float) -> NonBlocking:
     """Prove that the loop of ``problem`` (an entry's expanded Problem) cannot time-lock;
     ``timeout`` is each arithmetic question's budget (seconds, as ``--timeout``)."""
     try:
+        return _nonblocking(problem, timeout)
+    except RecursionError:
+        return NonBlocking(NOT_SHOWN, "the Problem is nested too deeply for the proof search")
+
+
+def _nonblocking(problem: Formula, timeout: float) -> NonBlocking:
+    try:
         loop, pre, ctrl, plant, clock, bound = _shape(problem)
     except _NotApplicable as exc:
         return NonBlocking(NOT_SHOWN, str(exc))
@@ -132,8 +139,9 @@ def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
         if not session.qe(leaf, "this path's tests contradict one another", record=False):
             session.leave_open(leaf, failed)
             problems.append(failed)
-    if session.proved and session.provable.conclusion.succ == (formula,):
-        return NonBlocking(PROVED, str(formula), session.provable)
+    done = session.provable
+    if done.proved and done.conclusion.ante == () and done.conclusion.succ == (formula,):
+        return NonBlocking(PROVED, str(formula), done)
     if not problems:
         problems = [f"{o.label}: {o.reason}" for o in session.open_goals()]
     return NonBlocking(NOT_SHOWN, "; ".join(problems[:2]) + (" …" if len(problems) > 2 else ""))
