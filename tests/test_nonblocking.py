@@ -95,6 +95,22 @@ PLANTED = {
         "A>0 & B>0 & T>0 & 0<=lv & 0<=fv -> [{" + LEADER + "fa := -B; t := 0;"
         " {l'=lv, lv'=la, f'=fv, fv'=fa, t'=1 & t<=T & 0<=lv & 0<=fv}}*@invariant(0<=lv & 0<=fv)]true",
         NOT_SHOWN),
+    # the follower's choice written nondeterministically: its motion counts as the
+    # environment's, and with the leader's that is every equation — no environment form, so
+    # its time-lock at fv = V is not excused
+    "nondeterministic controller": (
+        "A>0 & B>0 & T>0 & V>0 & 0<=lv & fv<=V -> [{" + LEADER + "fa := *; ?(fv<V -> fa=A) & (fv>=V -> fa=A);"
+        " t := 0; {l'=lv, lv'=la, f'=fv, fv'=fa, t'=1 & t<=T & 0<=lv & fv<=V}}*"
+        "@invariant(0<=lv & fv<=V)]true", NOT_SHOWN),
+    # a choice whose test reads a state it does not drive (the leader's choice reads the
+    # follower's speed) is the controller's: no environment form
+    "choice reads the plant": (
+        "A>0 & B>0 & T>0 & 0<=fv -> [{la := *; ?(fv>0 -> la=0); fa := -B; t := 0;"
+        " {l'=lv, lv'=la, f'=fv, fv'=fa, t'=1 & t<=T & 0<=fv}}*@invariant(0<=fv)]true", NOT_SHOWN),
+    # a leader choice overwritten by an assignment is no choice
+    "overwritten choice": (
+        "A>0 & T>0 & V>0 & fv<=V -> [{fa := *; fa := A; t := 0; {f'=fv, fv'=fa, t'=1 & t<=T & fv<=V}}*"
+        "@invariant(fv<=V)]true", NOT_SHOWN),
     # a domain false at the start: not even a run of length zero
     "domain false at the start": (
         "T>0 -> [{t := 0; {t'=1 & t<=T & t>=1}}*]true", NOT_SHOWN),

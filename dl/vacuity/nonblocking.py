@@ -34,8 +34,8 @@ from dl.kernel import Provable
 from dl.records import record
 from dl.semantics import bound_vars, free_vars
 from dl.syntax import (
-    ODE, And, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Number,
-    Program, Var, conj,
+    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Number,
+    Program, Test, Var, conj,
 )
 from dl.tactics.core import ProofSession, TacticFailed
 from dl.tactics.ode_diamond import clock_witness, prove_follows, prove_reach, run_discrete
@@ -231,19 +231,32 @@ def _under(j: Formula, ctrl: Program | None, x: Formula) -> Formula:
 
 
 def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
-    """The environment's part of the plant: the equations driven by a variable ``ctrl``
-    chooses by ``x := *`` and those driven by them, with the clock; its domain the conjuncts
-    of Q that mention no other ODE variable."""
-    chosen = _chosen(ctrl) if ctrl is not None else set()
-    if not chosen:
+    """The environment's part of the plant: the equations driven by a variable that ``ctrl``
+    chooses by ``x := *`` (and never assigns otherwise) and those driven by them, with the
+    clock; its domain the conjuncts of Q that mention no other ODE variable.
+
+    A choice counts as the environment's only if every test that reads it reads nothing else
+    that the loop changes but the environment's own variables (``?-B<=la & la<=A``): a
+    controller written as ``fa := *; ?(fv < V -> fa <= 0)`` reads its robot's state and
+    stays the controller's, so its domain atoms stay the plant's to keep.  (One written as
+    ``fa := *; ?fa = A`` cannot be told from an environment's choice: the formula in the
+    result names the environment's equations, so a reader can see it.)"""
+    if ctrl is None:
         raise _NotApplicable("the loop body chooses nothing nondeterministically")
     odevars = set(plant.variables)
-    env = {x for x, e in plant.equations if free_vars(e) & chosen}
+    changed = bound_vars(ctrl) | odevars
+    tests = _tests(ctrl)
+    candidates = _chosen(ctrl) - _assigned(ctrl)
     while True:
-        more = {x for x, e in plant.equations if free_vars(e) & env} - env
-        if not more:
+        env = _driven_by(plant, candidates)
+        allowed = candidates | env | {clock}
+        keep = {x for x in candidates
+                if all(free_vars(c) & changed <= allowed for c in tests if x in free_vars(c))}
+        if keep == candidates:
             break
-        env |= more
+        candidates = keep
+    if not env:
+        raise _NotApplicable("no ODE equation is driven by the environment's own choices")
     env.add(clock)
     for x in env:
         reads = free_vars(plant.rhs(x)) & odevars - env
@@ -255,6 +268,16 @@ def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
     return ODE(tuple((x, e) for x, e in plant.equations if x in env), domain)
 
 
+def _driven_by(plant: ODE, chosen: set[str]) -> set[str]:
+    """The ODE variables whose equations read a variable of ``chosen``, or one of those."""
+    env = {x for x, e in plant.equations if free_vars(e) & chosen}
+    while True:
+        more = {x for x, e in plant.equations if free_vars(e) & env} - env
+        if not more:
+            return env
+        env |= more
+
+
 def _chosen(a: Program) -> set[str]:
     match a:
         case AssignAny(name=x):
@@ -262,6 +285,24 @@ def _chosen(a: Program) -> set[str]:
         case Compose(first, second) | Choice(first, second):
             return _chosen(first) | _chosen(second)
     return set()
+
+
+def _assigned(a: Program) -> set[str]:
+    match a:
+        case Assign(name=x):
+            return {x}
+        case Compose(first, second) | Choice(first, second):
+            return _assigned(first) | _assigned(second)
+    return set()
+
+
+def _tests(a: Program) -> list[Formula]:
+    match a:
+        case Test(cond=c):
+            return [c]
+        case Compose(first, second) | Choice(first, second):
+            return _tests(first) + _tests(second)
+    return []
 
 
 __all__ = ["NonBlocking", "nonblocking", "PROVED", "NOT_SHOWN"]
