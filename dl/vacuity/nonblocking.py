@@ -86,23 +86,30 @@ def _nonblocking(problem: Formula, timeout: float) -> NonBlocking:
         env = _environment(ctrl, plant, clock)
     except _NotApplicable as exc:
         env, no_env = None, str(exc)
-    why: list[str] = []
-    for j in _invariants(loop, pre):
-        why = []
-        direct = _under(j, ctrl, Diamond(plant, post))
-        result = _attempt(direct, timeout, lambda s, g: prove_reach(s, g, clock_witness(post)))
+    # the strongest J first: if it does not prove, a weaker one cannot (only the search could
+    # differ); if it does, the weakest J that proves the same form gives the stronger theorem
+    weakest, strongest = _invariants(loop, pre)
+    forms = [("direct", lambda j: _under(j, ctrl, Diamond(plant, post)),
+              lambda s, g: prove_reach(s, g, clock_witness(post)))]
+    if env is not None:
+        forms.append(("environment",
+                      lambda j: _under(j, ctrl, Imply(Diamond(env, post), Diamond(plant, post))),
+                      prove_follows))
+    why = []
+    for name, formula_for, tactic in forms:
+        result = _attempt(formula_for(strongest), timeout, tactic)
         if result.status == PROVED:
+            if weakest != strongest:
+                weaker = _attempt(formula_for(weakest), timeout, tactic)
+                if weaker.status == PROVED:
+                    return weaker
             return result
-        why.append(f"direct form J -> [ctrl]<plant & Q>{post} not proved: {result.detail}")
-        if env is None:
-            why.append(f"no environment form: {no_env}")
-            continue
-        follows = _under(j, ctrl, Imply(Diamond(env, post), Diamond(plant, post)))
-        result = _attempt(follows, timeout, prove_follows)
-        if result.status == PROVED:
-            return result
-        why.append(f"environment form J -> [ctrl](<env & Qe>{post} -> <plant & Q>{post}) "
-                   f"with env {{{', '.join(env.variables)}}} not proved: {result.detail}")
+        shape = (f"J -> [ctrl]<plant & Q>{post}" if name == "direct" else
+                 f"J -> [ctrl](<env & Qe>{post} -> <plant & Q>{post}) with env "
+                 f"{{{', '.join(env.variables)}}}")
+        why.append(f"{name} form {shape} not proved: {result.detail}")
+    if env is None:
+        why.append(f"no environment form: {no_env}")
     return NonBlocking(NOT_SHOWN, "; ".join(why))
 
 
