@@ -122,6 +122,8 @@ def test_solve_refuses_what_is_not_the_solution(solution, why):
     (S(["s=1"], [MOTION]), "s", "u"),                 # τ named in the sequent
     (S(["u=1"], [MOTION]), "s", "u"),                 # σ named in the sequent
     (S([], [MOTION]), "s", "s"),                      # the same name twice
+    (S([], [MOTION]), "s'", "u"),                     # not an identifier
+    (S([], [MOTION]), "", "u"),
     (S([], ["<{x'=v, v'=a, t'=1 & t<=T}>\\exists s s>t"]), "s", "u"),   # bound in P
 ])
 def test_solve_refuses_names_that_are_not_fresh(goal, tau, sigma):

@@ -33,7 +33,7 @@ from dl.kernel.proof import RuleError, Sequent, _expect, rule
 from dl.semantics import free_vars, is_first_order, mentions_differential, prime, substitute
 from dl.syntax import (
     ODE, And, Box, Cmp, Diamond, Divide, Exists, Forall, Formula, Imply, Minus, Neg, Number,
-    Plus, Power, Term, Times, Var,
+    Plus, Power, Term, Times, Var, check_name,
 )
 
 
@@ -150,7 +150,8 @@ def diamond_solve(goal: Sequent, pos: int, tau: str, sigma: str,
     of solutions of polynomial ODEs, but no rule here uses it.)"""
     f, ode = _ode_diamond(goal, pos, "diamond_solve")
     for name in (tau, sigma):
-        if not isinstance(name, str) or goal.has_name(name):
+        check_name(name)                       # a dL identifier, not a str subclass
+        if goal.has_name(name):
             raise RuleError(f"diamond_solve: {name!r} is not a fresh variable name")
     if tau == sigma:
         raise RuleError("diamond_solve: τ and σ must be different names")
