@@ -268,14 +268,16 @@ def _proves(seq: Sequent, depth: int) -> bool:
 # z3's resource limit are deterministic)
 @functools.cache
 def _auto_proves(seq: Sequent) -> bool:
-    s = ProofSession(seq, timeout=1.0)
+    s = ProofSession(seq, timeout=0.5)
     auto(s)
     return s.proved
 
 
 @functools.cache
 def _qe_closes(seq: Sequent) -> bool:
-    s = ProofSession(seq, timeout=1.0)
+    # a small budget: z3 either proves these quickly or (on the quantified premises of the
+    # false goals) answers unknown at any budget; the true siblings below close within it
+    s = ProofSession(seq, timeout=0.5)
     return s.qe(0)
 
 
