@@ -214,12 +214,15 @@ FALSE_GOALS = {
     "leaves the domain": "x = 0 & t = 0 -> <{x' = 1, t' = 1 & x <= 0}> t >= 1",
     "progress converging to zero": "x = 1 -> <{x' = -x, t' = 1}> x <= 0",
     "strict atom at its boundary": "x = 0 -> <{x' = 1 & x < 0}> true",
+    # the flow points into x < 0, but a run starts in its domain: x = 0 is not in it
+    "open domain, starting on its boundary": "x = 0 -> <{x' = -1 & x < 0}> true",
 }
 
 # candidate arguments: polynomial guesses of each solution (right and wrong), domains, drops
 _GUESSES = [sol(x="x+x^2*s", t="t+s"), sol(x="x+x^2*s+x^3*s^2", t="t+s"), sol(t="t+s"),
             sol(x="x+s", t="t+s"), sol(x="x-x*s", t="t+s"), sol(x="x-x*s+x/2*s^2", t="t+s"),
-            sol(x="x-s", t="t+s"), sol(x="x+s"), sol(x="x-x*s"), sol(x="x-x*s+x/2*s^2")]
+            sol(x="x-s", t="t+s"), sol(x="x+s"), sol(x="x-s"), sol(x="x-x*s"),
+            sol(x="x-x*s+x/2*s^2")]
 _DOMAINS = [F("true"), F("x<=0"), F("t<=1"), F("t<=2"), F("x<0"), F("x<=1")]
 _WITNESSES = [T(w) for w in ("0", "1", "2", "1/2", "1-t", "2-t", "x", "-x")]
 
@@ -301,6 +304,7 @@ def test_the_search_proves_true_siblings():
                  "x = 0 & t = 0 -> <{x' = -1, t' = 1 & x <= 0}> t >= 1",
                  "x = 1 -> <{x' = -1, t' = 1}> x <= 0",
                  "x = 0 -> <{x' = 1 & x <= 0}> true",
+                 "x = 1 -> <{x' = -1 & x > 0}> x <= 1/2",
                  "x = 2 & t = 0 -> <{x' = 1, t' = 1}> t >= 1"]:
         (seq,) = Provable.start(F(goal)).apply(0, "implyR", 1).subgoals
         assert _proves(seq, depth=2), goal
