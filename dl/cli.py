@@ -235,7 +235,8 @@ def cmd_verify(args) -> int:
         targets += [m for m in all_models() if m not in targets]
     if args.changed:
         try:
-            changed, why = gate.changed_targets(args.changed)
+            changed, why = gate.changed_targets(args.changed,
+                                                cache_dir=args.cache or gate.default_cache_dir())
         except ValueError as exc:
             print(f"dl verify --changed: {exc}", file=sys.stderr)
             return EXIT_USAGE

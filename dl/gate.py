@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import gc
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 from dl.digest import sha256
-from dl.pipeline.locate import project_root, scripts_affected
 from dl.pipeline.results import SCHEMA_VERSION, EntryResult, FileResult
 from dl.records import record
 from dl.tactics.core import Obligation
@@ -134,10 +134,12 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
     _configure_oracle(cache_dir, dump_dir, recheck)
     from dl.pipeline.verdict import RECHECK
     RECHECK.enabled = recheck
-    module = load_proof_module(Path(item.proof)) if item.proof else None
-    result = verify_file(item.model, None, module, timeout, progress,
-                         fallback=fallback, falsify_dir=falsify_dir, positions=[item.position],
-                         archive=archive)
+    with _reads_recorded(item, archive, cache_dir, [dump_dir, falsify_dir]) as keep:
+        module = load_proof_module(Path(item.proof)) if item.proof else None
+        result = verify_file(item.model, None, module, timeout, progress,
+                             fallback=fallback, falsify_dir=falsify_dir,
+                             positions=[item.position], archive=archive)
+        keep(result)
     if result.error:
         return EntryResult(item.entry, "error", 0.0, result.error, input_error=True,
                            index=item.position)
@@ -151,6 +153,26 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
                            index=item.position)
     entry.session = None            # sessions stay in the worker; results travel
     return entry
+
+
+@contextmanager
+def _reads_recorded(item: WorkItem, archive, cache_dir: str | None, outputs: list):
+    """Record what the item's proof script reads while it runs (for ``--changed``, see
+    :mod:`dl.pipeline.reads`); ``keep(result)`` stores the record if the entry was proved."""
+    if not item.proof:
+        yield lambda result: None
+        return
+    from dl.arith.cache import user_cache_home
+    from dl.pipeline import reads
+    root = Path(item.proof).resolve().parent.parent
+    ignore = [str(user_cache_home()), *filter(None, [cache_dir, *outputs])]
+    kept: list = []
+    with reads.recording(root, ignore) as rec:
+        yield kept.append
+    if archive is not None and kept and not kept[0].error and kept[0].entries \
+            and kept[0].entries[0].status == "proved":
+        reads.store(cache_dir, root, Path(item.model), item.position, len(archive.entries),
+                    Path(item.proof), rec)
 
 
 def _worker_init():
@@ -377,60 +399,14 @@ def to_json_doc(results: list[FileResult], plan: dict | None = None) -> dict:
 
 # ───────────────────────────── --changed ─────────────────────────────
 
-_TOOLKIT_FILES = frozenset({"cli.py", "pyproject.toml", "setup.py"})
-
-
-def changed_targets(rev: str, root: Path | None = None) -> tuple[list[str], str]:
-    """Model names / .kyx files whose model or proof changed since ``rev`` (uncommitted and
-    untracked changes included) in the project at ``root`` (default: the current project).
-    A model is re-verified when its ``.kyx`` changed, or its proof script, or any proof script
-    its script loads (transitively, see :func:`dl.pipeline.locate.script_dependencies`).
-    A change to the toolkit itself (dl/, cli.py, the dependency pins in pyproject.toml and
-    setup.py) re-verifies every model.  Returns (targets,
-    a note saying why)."""
-    if root is None:
-        root = project_root()
-        if root is None:
-            raise ValueError("not in a project (no models/ folder here or above)")
-    root = Path(root)
-
-    def git(*args) -> list[str]:
-        import subprocess
-        proc = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise ValueError(f"git {' '.join(args)}: {proc.stderr.strip() or 'failed'}")
-        return [line for line in proc.stdout.splitlines() if line.strip()]
-
-    # paths relative to root (git prints them relative to the top of the work tree)
-    top = Path(git("rev-parse", "--show-toplevel")[0])
-    changed = set()
-    for p in set(git("diff", "--name-only", rev, "--")) | \
-            set(git("ls-files", "--others", "--exclude-standard", "--full-name")):
-        try:
-            changed.add((top / p).resolve().relative_to(root.resolve()).as_posix())
-        except ValueError:
-            continue          # outside this project
-    models_dir = root / "models"
-    # pyproject.toml and setup.py pin the dependencies (the z3 version decides what z3 proves
-    # within its budget), so a change there is a change of the toolkit too
-    if any(p.startswith("dl/") or p in _TOOLKIT_FILES for p in changed):
-        return sorted(p.stem for p in models_dir.glob("*.kyx")), \
-            "the toolkit changed: every model is re-verified"
-    names: set[str] = set()
-    extra: list[str] = []
-    scripts = {root / p for p in changed if p.startswith("proofs/") and p.endswith(".py")}
-    for s in scripts_affected({Path(os.path.normpath(s)) for s in scripts}, root / "proofs"):
-        names.add(s.stem)
-    for p in sorted(changed):
-        path = root / p
-        if p.startswith("models/"):
-            # models/open/ holds the unsafe or unproved models: never part of the gate
-            if p.endswith(".kyx") and "/" not in p[len("models/"):]:
-                names.add(Path(p).stem)
-        elif p.endswith(".kyx") and path.exists() and str(path) not in extra:
-            extra.append(str(path))
-    targets = sorted(n for n in names if (models_dir / f"{n}.kyx").exists()) + extra
-    return targets, f"{len(targets)} changed since {rev} (proof-script dependencies followed)"
+def changed_targets(rev: str, root: Path | None = None, cache_dir: str | None = None
+                    ) -> tuple[list[str], str]:
+    """The model files ``--changed rev`` verifies in the project at ``root`` (default: the
+    current project), and a note saying why, one line per model (see
+    :mod:`dl.pipeline.changes`: never less strict than ``--all``)."""
+    from dl.pipeline.changes import changed_targets as _changed
+    targets, note, why = _changed(rev, root, cache_dir)
+    return targets, "\n".join([note, *(f"  {t}: {why[t]}" for t in targets)])
 
 
 def default_cache_dir() -> str:

@@ -1,6 +1,6 @@
-"""The CI gate: proof cache, sharding, parallel runs, JUnit/JSON, SMT-LIB dumps, --changed."""
+"""The CI gate: proof cache, sharding, parallel runs, JUnit/JSON, SMT-LIB dumps
+(--changed: tests/test_gate_changed.py)."""
 import json
-import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -165,27 +165,6 @@ def test_dump_smt_writes_problems_z3_can_read(tmp_path):
         s = z3.Solver()
         s.add(z3.parse_smt2_file(str(f)))
         assert s.check() == z3.unsat      # each obligation is valid: its negation is unsat
-
-
-def test_changed_lists_only_touched_models(tmp_path):
-    repo = tmp_path / "repo"
-    (repo / "models").mkdir(parents=True)
-    (repo / "proofs").mkdir()
-    for name in ("a", "b"):
-        (repo / "models" / f"{name}.kyx").write_text("x")
-    def git(*args):
-        subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True)
-    git("init", "-q")
-    git("-c", "user.email=t@t", "-c", "user.name=t", "add", ".")
-    git("-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qm", "init")
-    assert gate.changed_targets("HEAD", repo)[0] == []
-    (repo / "proofs" / "b.py").write_text("# proof")
-    assert gate.changed_targets("HEAD", repo)[0] == ["b"]
-    (repo / "dl").mkdir()
-    (repo / "dl" / "kernel.py").write_text("#")
-    assert gate.changed_targets("HEAD", repo)[0] == ["a", "b"]
-    with pytest.raises(ValueError):
-        gate.changed_targets("no-such-rev", repo)
 
 
 def test_cache_keys_change_when_the_bridge_changes(tmp_path):
