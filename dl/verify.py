@@ -244,7 +244,7 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
         results.append(_verify_one(entry, index, proof_module, timeout, progress, fallback,
                                    shown))
         if falsify_dir and results[-1].status == "open":
-            _try_to_falsify(entry, results[-1], Path(falsify_dir), index)
+            _try_to_falsify(entry, results[-1], Path(falsify_dir), index, shown)
     return FileResult(shown, results)
 
 
@@ -265,7 +265,22 @@ def _verify_one(entry: Entry, index: int, proof_module: ModuleType | None, timeo
     return verify_entry(entry, None, _method_for(entry), timeout, progress, index)
 
 
-def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: int) -> None:
+def trace_path(directory: Path, filename: str, index: int, name: str) -> Path:
+    """Where ``--falsify`` keeps the trace of entry ``index`` of ``filename``: one file per
+    (file, position) — entries ``a-b`` and ``a_b``, or two files' entries of one name, must
+    never write one file (the first one's message would point at the other's trace).  The
+    readable part (file stem, position, entry name) is for people; the digest of the file's
+    absolute path and the position makes the name unique."""
+    def slug(text: str, n: int) -> str:
+        return "".join(c if c.isalnum() else "_" for c in text)[:n]
+    from dl.digest import sha256
+    where = sha256(f"{Path(filename).resolve()}\0{index}".encode("utf-8", "surrogateescape"))
+    return directory / (f"{slug(Path(filename).stem, 40) or 'model'}.{index}."
+                        f"{slug(name, 40) or 'entry'}.{where.hexdigest()[:12]}.trace.json")
+
+
+def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: int,
+                    filename: str = "<archive>") -> None:
     from dl.sim.certify import certified_falsify
     from dl.sim.simulate import Unsupported
     try:
@@ -277,10 +292,12 @@ def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: i
         result.message += f" ({outcome.message})"
         return
     directory.mkdir(parents=True, exist_ok=True)
-    slug = "".join(c if c.isalnum() else "_" for c in entry.name)[:60] or f"entry{index}"
-    path = directory / f"{slug}.trace.json"
+    path = trace_path(directory, filename, index, entry.name)
     outcome.trace.save(path)
-    replay = f"trace saved to {path} (replay: dl simulate --replay {path})"
+    import shlex
+    # the command in full: the model and the entry too (--replay alone names no model)
+    replay = (f"trace saved to {path} (replay: dl simulate {shlex.quote(filename)} --entry "
+              f"{shlex.quote(entry.name)} --replay {shlex.quote(str(path))})")
     if not outcome.certified:
         # a violation seen in floating point only: evidence, never a verdict
         result.message += f" ({outcome.message}; {replay})"

@@ -31,7 +31,6 @@ import hmac
 import json
 import os
 import sys
-import threading
 from pathlib import Path
 
 from dl.digest import sha256
@@ -105,12 +104,14 @@ def _by_the_import_system() -> bool:
     return False
 
 
-_state = threading.local()
+# the active recorder: a module global, not a thread-local, because the hook runs on every
+# audit event of the process (``id()`` raises one: 276,000 in a ``dl verify --all``)
+_current: ReadRecorder | None = None
 _hooked = False
 
 
 def _hook(event: str, args: tuple) -> None:
-    rec = getattr(_state, "recorder", None)
+    rec = _current
     if rec is None:
         return
     if event == "open":
@@ -157,7 +158,8 @@ class recording:
         # (what the program that runs dl imported from elsewhere is its environment)
         for module in list(sys.modules.values()):
             self._note_module(module)
-        _state.recorder = self.recorder
+        global _current
+        _current = self.recorder
         return self.recorder
 
     def _note_module(self, module) -> None:
@@ -168,7 +170,8 @@ class recording:
                 self.recorder.files.add(p)
 
     def __exit__(self, *exc) -> None:
-        _state.recorder = None
+        global _current
+        _current = None
         for name in set(sys.modules) - self._modules:
             module = sys.modules.get(name)
             f = getattr(module, "__file__", None)
