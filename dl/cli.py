@@ -360,16 +360,15 @@ def cmd_report(args) -> int:
         except (OSError, ValueError) as exc:
             print(f"dl report merge: {path}: {exc}", file=sys.stderr)
             return EXIT_USAGE
-    try:
-        results = gate.merge(docs)
-        plan = gate.merged_plan(docs)
-    except (KeyError, TypeError, AttributeError) as exc:
+    try:        # signatures checked, contents re-checked (dl.report.signing, docs/ci.md)
+        results, merged = gate.merged_report(docs, list(args.inputs))
+    except (KeyError, TypeError, AttributeError, IndexError) as exc:
         print(f"dl report merge: not a dl verify JSON report ({exc})", file=sys.stderr)
         return EXIT_USAGE
     except ValueError as exc:
         print(f"dl report merge: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    text = json.dumps(gate.to_json_doc(results, plan), indent=2)
+    text = json.dumps(merged, indent=2)
     if args.output:
         with open(args.output, "w", encoding="utf-8") as fh:
             fh.write(text + "\n")

@@ -80,7 +80,7 @@ def test_json_shape(tmp_path):
                      "--json", str(out), "-q"])
     assert code == 1
     data = validate_report(json.loads(out.read_text()))
-    assert set(data) == {"schema_version", "plan", "file", "entries"}
+    assert set(data) == {"schema_version", "plan", "file", "entries", "signature"}
     assert data["plan"]["shard"] == [1, 1] and data["plan"]["entries"] == 2
     assert data["schema_version"] == 1
     for i, e in enumerate(data["entries"]):
@@ -143,5 +143,6 @@ def test_an_empty_shard_still_writes_a_valid_report(tmp_path, capsys):
     assert cli.main(["verify", str(model), "--shard", "2/2", "--json", "--no-cache"]) == 0
     doc = validate_report(json.loads(capsys.readouterr().out))
     # no entry of its own, but the plan it is a shard of: merging it alone is refused
-    assert {k: v for k, v in doc.items() if k != "plan"} == {"schema_version": 1, "files": []}
+    assert {k: v for k, v in doc.items() if k not in ("plan", "signature")} == \
+        {"schema_version": 1, "files": []}
     assert doc["plan"]["shard"] == [2, 2] and doc["plan"]["entries"] == 1

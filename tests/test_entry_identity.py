@@ -134,6 +134,14 @@ def test_merge_refuses_reports_that_disagree_about_one_position(duplicate_file, 
     doc = json.loads(out.read_text())
     forged = json.loads(out.read_text())
     forged["entries"][1]["status"] = "proved"
+    with pytest.raises(ValueError, match="altered"):      # the signature sees the edit
+        gate.merge([doc, forged])
+    from dl.report.signing import sign
+    with pytest.raises(ValueError, match="obligation .* is not proved"):
+        gate.merge([doc, sign(forged)])       # a dl holding the key: the content check
+    for o in forged["entries"][1]["obligations"]:
+        o["status"] = "proved"
+    forged = sign(forged)                     # consistent in itself: the reports disagree
     with pytest.raises(ValueError, match="disagree about entry 1"):
         gate.merge([doc, forged])
     a, b = tmp_path / "a.json", tmp_path / "b.json"

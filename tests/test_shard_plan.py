@@ -9,6 +9,7 @@ import pytest
 
 import dl.cli as cli
 from dl import gate
+from dl.report.signing import sign
 from tests.conftest import validate_report
 
 # z3 is asked each distinct question once per test process (conftest.shared_answers); every
@@ -55,8 +56,10 @@ def test_a_report_with_an_entry_cut_out_is_refused(shards):
         if f["entries"]:
             f["entries"].pop()
             break
-    with pytest.raises(ValueError, match="entries but their plan has"):
+    with pytest.raises(ValueError, match="altered"):        # the signature sees it first
         gate.merge([one, cut])
+    with pytest.raises(ValueError, match="entries but their plan has"):     # and the plan
+        gate.merge([one, sign(cut)])
 
 
 def test_reports_of_different_plans_are_not_shards_of_one_run(shards, tmp_path):
@@ -72,7 +75,7 @@ def test_a_report_without_a_plan_record_is_refused(shards):
     (one, two), _ = shards
     bare = {k: v for k, v in two.items() if k != "plan"}
     with pytest.raises(ValueError, match="no plan record"):
-        gate.merge([one, bare])
+        gate.merge([one, sign(bare)])
 
 
 def test_complete_shards_merge_and_the_merge_is_itself_a_complete_plan(shards, tmp_path):

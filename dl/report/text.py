@@ -78,8 +78,11 @@ def to_json_doc(results: list[FileResult], several: bool = True, plan: dict | No
 
 
 def to_json(results: list[FileResult], several: bool, plan: dict | None = None) -> str:
+    """The report as JSON text, signed (:mod:`dl.report.signing`: ``dl report merge``
+    refuses a report that is not signed or was altered)."""
     import json                         # only a --json run needs it: not at every start
-    return json.dumps(to_json_doc(results, several, plan), indent=2)
+    from dl.report.signing import sign
+    return json.dumps(sign(to_json_doc(results, several, plan)), indent=2)
 
 
 SCHEMA_FILE = f"report-v{SCHEMA_VERSION}.json"
