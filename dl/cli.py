@@ -32,7 +32,9 @@ as it is.
 """
 
 VERIFY_HELP = """\
-TARGET is a model name or a path to a .kyx file.  A name is looked up in the current project
+TARGET is a model name, a path to a .kyx file, a folder (its .kyx files, not its subfolders:
+`dl verify models/`) or a glob pattern (`dl verify 'models/*.kyx'`; one that matches nothing
+is an error).  A name is looked up in the current project
 (the nearest folder, from the working directory up, with a models/ folder: models/NAME.kyx
 and, if present, proofs/NAME.py from the same project), then among the bundled models (the
 paper's, shipped with the package).  A file in a folder named models/ gets its proof script
@@ -228,9 +230,14 @@ def main(argv: list[str] | None = None) -> int:
 def cmd_verify(args) -> int:
     from dl import gate
     from dl.report.text import render_file, shown, summary, to_json
+    from dl.pipeline.locate import expand_targets
     from dl.verify import all_models, looked_for, resolve_target
 
-    targets = list(args.targets)
+    try:                # folders and glob patterns ('models/*.kyx'), as CI configs give them
+        targets = expand_targets(list(args.targets))
+    except ValueError as exc:
+        print(f"dl verify: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     if args.all:
         targets += [m for m in all_models() if m not in targets]
     if args.changed:

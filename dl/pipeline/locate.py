@@ -92,6 +92,35 @@ def resolve_target(target: str) -> tuple[Path, Path | None]:
     return tried[0].models / f"{target}.kyx", None
 
 
+ARCHIVE_SUFFIXES = (".kyx", ".kya", ".key")
+
+
+def expand_targets(targets: list[str]) -> list[str]:
+    """Folders and glob patterns among the targets, as a CI configuration writes them:
+    ``models/`` is every archive directly in it (sorted; not its subfolders, so not
+    ``models/open/``), and ``'models/*.kyx'`` (quoted, or from a GitHub Action's input) every
+    file it matches, sorted.  A pattern that matches nothing, or a folder without archives, is
+    an error (ValueError): a gate that verifies nothing must not pass for a green one."""
+    import glob
+    out: list[str] = []
+    for target in targets:
+        p = Path(target)
+        if p.is_dir() and not target.endswith(ARCHIVE_SUFFIXES):
+            found = sorted(str(f) for f in p.iterdir()
+                           if f.suffix in ARCHIVE_SUFFIXES and f.is_file())
+            if not found:
+                raise ValueError(f"{target}: a folder without .kyx files")
+            out += found
+        elif not p.exists() and glob.has_magic(target):
+            found = sorted(glob.glob(target, recursive=True))
+            if not found:
+                raise ValueError(f"{target}: no file matches this pattern")
+            out += found
+        else:
+            out.append(target)
+    return list(dict.fromkeys(out))
+
+
 def looked_for(target: str) -> str:
     """The files an unknown model name was looked for in, for the error message."""
     return ", ".join(str(pl.models / f"{target}.kyx") for pl in places())
