@@ -2,13 +2,16 @@
 # with a JUnit report.  In a workflow:
 #
 #   - uses: actions/checkout@v4
+#     with: { fetch-depth: 0 }        # only for --changed REV: it needs REV in the clone
 #   - uses: <owner>/<this repository>@<tag or commit>
 #     with:
-#       targets: models/my_model.kyx
+#       targets: models/*.kyx         # names, .kyx paths, folders or glob patterns
 #       junit: dl.xml
 #
 # The step fails exactly when `dl verify` does: exit 1 when an entry is open or refuted,
-# 2 for bad input (see docs/ci.md).  Runs on Linux and macOS runners (bash).
+# 2 for bad input (see docs/ci.md).  The proof cache (~/.cache/dl-verify: answers, the
+# records of what proof scripts read, and the key) is kept between runs with actions/cache
+# unless `cache: false`.  Runs on Linux and macOS runners (bash).
 name: dl verify
 description: Prove differential dynamic logic (.kyx) models through the dl kernel and write a JUnit report.
 author: dl
@@ -19,8 +22,11 @@ branding:
 inputs:
   targets:
     description: >-
-      What to verify: model names or .kyx paths, separated by spaces or newlines, as on the
-      `dl verify` command line.  The default, --all, proves every model in models/.
+      What to verify: model names, .kyx paths, folders (`models/`: their .kyx files) or glob
+      patterns (`models/*.kyx`, expanded by dl, not by the shell), separated by spaces or
+      newlines, as on the `dl verify` command line.  The default, --all, proves every model in
+      models/.  `--changed origin/main` proves only what changed: it needs the history
+      (actions/checkout with `fetch-depth: 0`).
     required: false
     default: --all
   python-version:
@@ -36,6 +42,13 @@ inputs:
       Further `dl verify` options, e.g. `--jobs 2 --shard 1/2 --json dl.json --no-cache`.
     required: false
     default: ""
+  cache:
+    description: >-
+      Keep the proof cache (~/.cache/dl-verify) between runs with actions/cache ("true" or
+      "false").  A cached answer is believed only under the key kept with it, which the
+      runner's cache storage holds.
+    required: false
+    default: "true"
 
 outputs:
   junit:
@@ -49,6 +62,16 @@ runs:
       uses: actions/setup-python@v5
       with:
         python-version: ${{ inputs.python-version }}
+
+    - name: Restore the proof cache (saved again after the job)
+      if: inputs.cache == 'true'
+      uses: actions/cache@v4
+      with:
+        path: ~/.cache/dl-verify
+        key: dl-verify-${{ runner.os }}-${{ github.sha }}-${{ github.run_id }}
+        restore-keys: |
+          dl-verify-${{ runner.os }}-${{ github.sha }}-
+          dl-verify-${{ runner.os }}-
 
     - name: Install dl (from the action's checkout)
       shell: bash
