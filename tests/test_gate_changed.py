@@ -426,3 +426,15 @@ def test_changed_fails_whenever_all_fails(project, seed):
                 green = rev
     # the test is not vacuous: --changed both skipped models and caught failures
     assert caught and skipped, (caught, skipped, history)
+
+
+def test_a_shallow_clone_says_to_fetch_the_history(project, tmp_path):
+    project.write("models/a.kyx", TRUE)
+    project.commit()
+    project.write("models/b.kyx", TRUE)
+    project.commit()
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "-q", "--depth", "1", f"file://{project.top}", str(clone)],
+                   check=True, capture_output=True)
+    with pytest.raises(ValueError, match="fetch-depth: 0"):
+        changes.changed_targets("HEAD~1", clone / "project", str(project.cache))

@@ -70,8 +70,16 @@ def git_changes(root: Path, rev: str) -> Changes:
     top = Path(os.fsdecode(top_out)).resolve()
     # --no-relative: paths from the top whatever diff.relative says; -M: a rename is one
     # record with both paths (and the status letter first)
-    fields = _names(_git(top, "diff", "-z", "--name-status", "-M", "--no-relative",
-                         "--no-ext-diff", "--ignore-submodules=none", rev, "--"))
+    try:
+        fields = _names(_git(top, "diff", "-z", "--name-status", "-M", "--no-relative",
+                             "--no-ext-diff", "--ignore-submodules=none", rev, "--"))
+    except ValueError as exc:
+        shallow = subprocess.run(["git", "rev-parse", "--is-shallow-repository"], cwd=top,
+                                 capture_output=True, text=True).stdout.strip() == "true"
+        if shallow:                       # a CI checkout without history (fetch-depth: 1)
+            raise ValueError(f"{exc} (this clone is shallow: fetch the history, e.g. "
+                             f"actions/checkout with fetch-depth: 0)") from None
+        raise
     changed, listing = set(), set()
     i = 0
     while i < len(fields):
