@@ -8,8 +8,11 @@
     dl.pipeline.verdict   compare the kernel's conclusion with the expanded Problem and decide
                           proved / refuted / open / error — the only place that says ``proved``
     dl.pipeline.results   EntryResult / FileResult: what reports (dl.report, dl.gate) read
+    dl.pipeline.reads     what a proof script read while it ran, recorded (``--changed``)
+    dl.pipeline.changes   ``--changed REV``: git's changes and the records -> models to verify
     dl.gate               the CI layer: plan of work items (file, position), shards, jobs,
-                          cache, JUnit/JSON, merge, ``--changed``
+                          cache, JUnit/JSON, merge (signed reports: dl.report.signing),
+                          ``--changed``
 
 Entries are identified by their 0-based position in their file everywhere; a name is only a
 label (two entries may share one).
