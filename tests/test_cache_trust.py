@@ -159,30 +159,3 @@ def test_the_key_is_composed_in_one_place_and_budget_fields_are_part_of_it(tmp_p
     with pytest.raises(ValueError):
         key_fields("x", "z3", "v", 10.0, obligation="y")
 
-
-def test_a_replaced_key_gives_a_warning(tmp_path, capsys):
-    home = tmp_path / "home"
-    load_user_key(home)
-    capsys.readouterr()
-    (home / "key").chmod(0o644)                  # others can read it: replaced, and said so
-    load_user_key(home)
-    err = capsys.readouterr().err
-    assert "warning" in err and "replaced" in err and "others could read" in err
-    load_user_key(home)                          # a good key: nothing to say
-    assert capsys.readouterr().err == ""
-
-
-def test_a_rejected_cache_entry_gives_a_warning_once(tmp_path, capsys, monkeypatch):
-    from dl.arith import cache as cache_module
-    monkeypatch.setattr(cache_module, "_WARNED_REJECTED", [])
-    cache = ProofCache(tmp_path / "answers", key=b"k" * 32)
-    for text in ("x >= 0", "x >= 1"):
-        cache.store(text, "z3", "v", 10.0, 0.1)
-    for f in (tmp_path / "answers").glob("*/*.json"):
-        f.write_text(f.read_text().replace('"valid"', '"invalid"'))      # edited
-    capsys.readouterr()
-    assert cache.lookup("x >= 0", "z3", "v", 10.0) is None
-    assert cache.lookup("x >= 1", "z3", "v", 10.0) is None
-    err = capsys.readouterr().err
-    assert err.count("warning") == 1 and "failed its check" in err
-    assert len(cache.stats.rejected) == 2

@@ -94,9 +94,6 @@ def load_user_key(home: Path | None = None) -> bytes:
     key = _read_key(path)
     if key is not None:
         return key
-    if os.path.lexists(path):
-        _warn(f"the proof cache key {path} was replaced ({_why_not_a_key(path)}): answers "
-              f"stored under the old key will be proved again")
     # no key, a damaged one, or one that others can read or write: a fresh key (old entries
     # then fail their check and are re-proved)
     key = secrets.token_bytes(32)
@@ -130,37 +127,6 @@ def _read_key(path: Path) -> bytes | None:
     except (OSError, ValueError):
         pass
     return None
-
-
-def _why_not_a_key(path: Path) -> str:
-    try:
-        st = path.stat()
-    except OSError as exc:
-        return f"unreadable: {exc.strerror or exc}"
-    if hasattr(os, "getuid") and st.st_uid != os.getuid():
-        return "it belongs to another user"
-    if st.st_mode & 0o077:
-        return "others could read or write it"
-    return "it is not a well-formed key"
-
-
-def _warn(message: str) -> None:
-    import sys
-    print(f"dl: warning: {message}", file=sys.stderr)
-
-
-_WARNED_REJECTED: list[str] = []
-
-
-def _rejected(stats: CacheStats, path: str) -> None:
-    """A stored entry failed its check: ignored (its obligation goes to z3), and said once per
-    process — a cache someone edited, or one written under another key, is worth knowing of."""
-    stats.rejected.append(path)
-    if not _WARNED_REJECTED:
-        _WARNED_REJECTED.append(path)
-        _warn(f"the proof cache entry {path} failed its check (damaged, edited, or written "
-              f"under another key) and is ignored: its obligation goes to z3 (further "
-              f"rejected entries are not listed)")
 
 
 def _read_bytes(path: str) -> bytes:
@@ -227,7 +193,7 @@ class ProofCache:
             self.stats.misses += 1
             return None
         except (OSError, ValueError):
-            _rejected(self.stats, str(path))
+            self.stats.rejected.append(str(path))
             self.stats.misses += 1
             return None
         ok = isinstance(record, dict) and record.get("key") == key \
@@ -237,7 +203,7 @@ class ProofCache:
             and isinstance(record.get("mac"), str) \
             and hmac.compare_digest(record["mac"], self._mac(record))
         if not ok:
-            _rejected(self.stats, str(path))
+            self.stats.rejected.append(str(path))
             self.stats.misses += 1
             return None
         self.stats.hits += 1
