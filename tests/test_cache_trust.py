@@ -158,4 +158,3 @@ def test_the_key_is_composed_in_one_place_and_budget_fields_are_part_of_it(tmp_p
     assert key_fields("x >= 0", "z3", "v", 10.0, rlimit=1)["rlimit"] == 1
     with pytest.raises(ValueError):
         key_fields("x", "z3", "v", 10.0, obligation="y")
-
