@@ -134,7 +134,7 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
     _configure_oracle(cache_dir, dump_dir, recheck)
     from dl.pipeline.verdict import RECHECK
     RECHECK.enabled = recheck
-    with _reads_recorded(item, archive, cache_dir, [dump_dir, falsify_dir]) as keep:
+    with _reads_recorded(item, archive, falsify_dir) as keep:
         module = load_proof_module(Path(item.proof)) if item.proof else None
         result = verify_file(item.model, None, module, timeout, progress,
                              fallback=fallback, falsify_dir=falsify_dir,
@@ -156,16 +156,21 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
 
 
 @contextmanager
-def _reads_recorded(item: WorkItem, archive, cache_dir: str | None, outputs: list):
+def _reads_recorded(item: WorkItem, archive, falsify_dir: str | None):
     """Record what the item's proof script reads while it runs (for ``--changed``, see
-    :mod:`dl.pipeline.reads`); ``keep(result)`` stores the record if the entry was proved."""
+    :mod:`dl.pipeline.reads`); ``keep(result)`` stores the record, beside the configured
+    proof cache, if the entry was proved."""
     if not item.proof:
         yield lambda result: None
         return
+    from dl.arith import z3bridge
     from dl.arith.cache import user_cache_home
     from dl.pipeline import reads
+    cache = z3bridge.settings.cache
+    cache_dir = str(cache.dir) if cache is not None else None
     root = Path(item.proof).resolve().parent.parent
-    ignore = [str(user_cache_home()), *filter(None, [cache_dir, *outputs])]
+    ignore = [str(user_cache_home()),
+              *filter(None, [cache_dir, z3bridge.settings.dump_dir, falsify_dir])]
     kept: list = []
     with reads.recording(root, ignore) as rec:
         yield kept.append

@@ -438,3 +438,18 @@ def test_a_shallow_clone_says_to_fetch_the_history(project, tmp_path):
                    check=True, capture_output=True)
     with pytest.raises(ValueError, match="fetch-depth: 0"):
         changes.changed_targets("HEAD~1", clone / "project", str(project.cache))
+
+
+def test_a_project_reached_through_a_symbolic_link_still_skips_what_did_not_change(
+        project, tmp_path):
+    # git names files by their real paths; the records must too, or nothing is ever skipped
+    project.write("models/hint.kyx", HINT)
+    project.write("proofs/helper.py", "OK = True\n")
+    project.write("proofs/hint.py", script("alias", "helper"))
+    link = tmp_path / "link"
+    link.symlink_to(project.top)
+    project.root = link / "project"
+    rev = _green(project)
+    assert project.changed(rev) == []
+    project.write("proofs/helper.py", "OK = False\n")
+    assert project.changed(rev) == ["hint"]

@@ -263,11 +263,16 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
     is missing, and a missing record makes ``--changed`` verify the model."""
     try:
         root = root.resolve()
-        files = set(rec.files) | {str(model.resolve()), str(script.resolve())}
+        # symbolic links resolved here, once per file (not in the hook, on every open): git
+        # names files by their real paths, and a path that is not one of them counts as
+        # unknown to git, which verifies the model every time
+        files = {os.path.realpath(f) for f in rec.files} | \
+            {str(model.resolve()), str(script.resolve())}
+        dirs = {os.path.realpath(d) for d in rec.dirs}
         body = {"format": FORMAT, "model": _shown(str(model.resolve()), root),
                 "position": position, "entries": entries,
                 "files": {_shown(f, root): file_digest(f) for f in sorted(files)},
-                "dirs": {_shown(d, root): listing_digest(d) for d in sorted(rec.dirs)}}
+                "dirs": {_shown(d, root): listing_digest(d) for d in sorted(dirs)}}
         body["mac"] = _mac(_user_key(), body)
         where = records_dir(cache_dir)
         where.mkdir(parents=True, exist_ok=True)
