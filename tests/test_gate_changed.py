@@ -446,10 +446,11 @@ def test_a_project_reached_through_a_symbolic_link_still_skips_what_did_not_chan
     project.write("models/hint.kyx", HINT)
     project.write("proofs/helper.py", "OK = True\n")
     project.write("proofs/hint.py", script("alias", "helper"))
+    rev = project.commit()
     link = tmp_path / "link"
     link.symlink_to(project.top)
-    project.root = link / "project"
-    rev = _green(project)
+    # the model named through the link: the script's __file__, and what it opens, are too
+    assert project.dl(str(link / "project" / "models" / "hint.kyx"))[0] == 0
     assert project.changed(rev) == []
     project.write("proofs/helper.py", "OK = False\n")
     assert project.changed(rev) == ["hint"]
