@@ -454,3 +454,14 @@ def test_a_project_reached_through_a_symbolic_link_still_skips_what_did_not_chan
     assert project.changed(rev) == []
     project.write("proofs/helper.py", "OK = False\n")
     assert project.changed(rev) == ["hint"]
+
+
+def test_a_project_inside_an_ignored_folder_is_still_recorded(project):
+    # the installed environment is left out of the records, but never a folder that holds
+    # the project (a project under sys.prefix, or --cache pointing at the project itself)
+    from dl.pipeline.reads import ReadRecorder
+    rec = ReadRecorder([str(project.top), str(project.root / ".cache")], str(project.root))
+    rec.opened(str(project.root / "proofs" / "helper.py"), "r", 0)
+    rec.opened(str(project.root / ".cache" / "x.json"), "r", 0)
+    rec.opened(str(project.root / "proofs" / "out.txt"), "w", 0)       # written, not read
+    assert rec.files == {str(project.root / "proofs" / "helper.py")}

@@ -44,10 +44,15 @@ class ReadRecorder:
     """The files opened for reading and the folders listed while it is active (absolute,
     normalised paths), minus the installed environment (see the module docstring)."""
 
-    def __init__(self, ignore: list[str]) -> None:
+    def __init__(self, ignore: list[str], root: str = "") -> None:
         self.files: set[str] = set()
         self.dirs: set[str] = set()
-        self._ignore = tuple(p.rstrip(os.sep) + os.sep for p in ignore if p)
+        # a folder that holds the project is never left out as a whole (a project under
+        # sys.prefix, say /usr/local/app, or --cache . would otherwise record nothing)
+        inside = (os.path.abspath(root) + os.sep) if root else ""
+        self._ignore = tuple(d for d in (os.path.abspath(p).rstrip(os.sep) + os.sep
+                                         for p in ignore if p)
+                             if not (inside and inside.startswith(d)))
         self.search_path = frozenset(os.path.abspath(p or ".") for p in sys.path
                                      if isinstance(p, str))
 
@@ -125,8 +130,11 @@ def _hook(event: str, args: tuple) -> None:
 def _environment_dirs() -> list[str]:
     """Folders of the installed environment: never part of a record."""
     import site
+    import sysconfig
     dirs = {sys.prefix, sys.base_prefix, sys.exec_prefix, sys.base_exec_prefix,
             str(PACKAGE_DIR), "/dev", "/proc", "/sys"}
+    paths = sysconfig.get_paths()
+    dirs.update(paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib") if k in paths)
     try:
         dirs.update(site.getsitepackages())
         dirs.add(site.getusersitepackages())
@@ -142,8 +150,8 @@ class recording:
     recording sees them loaded again) and ``sys.path`` is restored."""
 
     def __init__(self, root: Path, ignore: list[str] = ()) -> None:
-        self.recorder = ReadRecorder([*_environment_dirs(), *ignore])
         self._root = str(Path(root).resolve())
+        self.recorder = ReadRecorder([*_environment_dirs(), *ignore], self._root)
 
     def __enter__(self) -> ReadRecorder:
         global _hooked
