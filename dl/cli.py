@@ -135,11 +135,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="verify every model in models/*.kyx (models/open/ holds the unsafe or "
                         "unproved ones and is left out)")
     v.add_argument("--changed", nargs="?", const="HEAD", metavar="REV",
-                   help="only models/proofs changed since git revision REV (default HEAD)")
+                   help="only the models whose .kyx, proof script or anything that script "
+                        "read (recorded when it ran) changed since git revision REV (default "
+                        "HEAD); never less strict than --all (docs/ci.md)")
     v.add_argument("--entry", action="append", metavar="NAME",
                    help="only the entry with this name (repeatable)")
     v.add_argument("--json", nargs="?", const="-", metavar="OUT",
-                   help="write the JSON report to OUT (default: standard output)")
+                   help="write the JSON report to OUT (default: standard output), signed "
+                        "with DL_REPORT_KEY (else a key of your own) for dl report merge")
     v.add_argument("--junit", metavar="OUT", help="write a JUnit XML report to OUT")
     v.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="z3 time limit per obligation (default 10)")
@@ -172,7 +175,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("report", help="merge JSON reports of shards (dl report merge)")
     rsub = rp.add_subparsers(dest="report_command", metavar="ACTION")
-    m = rsub.add_parser("merge", help="merge JSON reports into one (and optionally JUnit)")
+    m = rsub.add_parser("merge", help="merge JSON reports into one (and optionally JUnit)",
+                        description="Merge the signed JSON reports of CI shards.  A report "
+                                    "that is not signed, was altered, or was signed with "
+                                    "another key (DL_REPORT_KEY, else your own) is refused "
+                                    "(exit 2); see docs/ci.md for what merge takes on trust.")
     m.add_argument("inputs", nargs="+", metavar="REPORT.json")
     m.add_argument("-o", "--output", metavar="OUT", help="merged JSON (default: stdout)")
     m.add_argument("--junit", metavar="OUT", help="also write the merged JUnit XML")
