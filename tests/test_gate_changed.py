@@ -465,3 +465,14 @@ def test_a_project_inside_an_ignored_folder_is_still_recorded(project):
     rec.opened(str(project.root / ".cache" / "x.json"), "r", 0)
     rec.opened(str(project.root / "proofs" / "out.txt"), "w", 0)       # written, not read
     assert rec.files == {str(project.root / "proofs" / "helper.py")}
+
+
+def test_a_script_that_starts_a_process_is_always_verified(project):
+    # another program can read anything: no record, so --changed verifies the model
+    project.write("models/hint.kyx", HINT)
+    project.write("proofs/helper.py", "OK = True\n")
+    project.write("proofs/hint.py", script("constant", "helper").replace(
+        "def prove(s):", "import subprocess, sys\n"
+        "subprocess.run([sys.executable, '-c', 'pass'], check=True)\n\n\ndef prove(s):", 1))
+    rev = _green(project)
+    assert project.changed(rev) == ["hint"]

@@ -16,6 +16,8 @@ files under the Python installation and ``site-packages``, dl's own package (a c
 re-verifies everything when the project is dl), the proof cache, ``/dev``, ``/proc``,
 ``/sys``.  Reads by C code that bypasses Python's ``open`` (a C extension's own ``fopen``),
 and decisions taken on a file's mere existence (``os.path.exists``), are not seen either.
+An item that starts a process, loads a C library of its own or opens a connection gets no
+record at all (what it read is not known), so ``--changed`` always verifies its model.
 
 A record says: "with these files having these contents (SHA-256), the item read exactly
 these files and no others" — a script is a deterministic function of what it reads, so the
@@ -47,6 +49,7 @@ class ReadRecorder:
     def __init__(self, ignore: list[str], root: str = "") -> None:
         self.files: set[str] = set()
         self.dirs: set[str] = set()
+        self.opaque = ""          # set when the code did something whose reads dl cannot see
         # a folder that holds the project is never left out as a whole (a project under
         # sys.prefix, say /usr/local/app, or --cache . would otherwise record nothing)
         inside = (os.path.abspath(root) + os.sep) if root else ""
@@ -115,6 +118,14 @@ _current: ReadRecorder | None = None
 _hooked = False
 
 
+# what a script can read through without an "open" event: another program, C code of its
+# own, the network — after one of these, the item's reads are not known, and no record is kept
+_OPAQUE = {"subprocess.Popen": "started a process", "os.system": "started a process",
+           "os.exec": "started a program", "os.posix_spawn": "started a process",
+           "os.spawn": "started a process", "os.fork": "forked",
+           "ctypes.dlopen": "loaded a C library", "socket.connect": "opened a connection"}
+
+
 def _hook(event: str, args: tuple) -> None:
     rec = _current
     if rec is None:
@@ -125,6 +136,10 @@ def _hook(event: str, args: tuple) -> None:
         rec.listed(args[0] if args else None)
     elif event == "glob.glob" and args:
         rec.listed(os.path.dirname(os.fsdecode(args[0])) or ".")
+    elif event == "sqlite3.connect" and args:
+        rec.opened(args[0], "r", 0)
+    elif event in _OPAQUE and not rec.opaque:
+        rec.opaque = _OPAQUE[event]
 
 
 def _environment_dirs() -> list[str]:
@@ -269,6 +284,8 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
     """Keep what the item (``model``'s entry ``position`` of ``entries``, proved by
     ``script``) read.  Never fails the run: a record that cannot be written is a record that
     is missing, and a missing record makes ``--changed`` verify the model."""
+    if rec.opaque:
+        return                                # its reads are not known: no record
     try:
         root = root.resolve()
         # symbolic links resolved here, once per file (not in the hook, on every open): git
