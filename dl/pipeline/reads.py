@@ -142,8 +142,17 @@ def _hook(event: str, args: tuple) -> None:
         rec.opaque = _OPAQUE[event]
 
 
+_ENVIRONMENT: list[str] = []
+
+
 def _environment_dirs() -> list[str]:
-    """Folders of the installed environment: never part of a record."""
+    """Folders of the installed environment: never part of a record (found once a process)."""
+    if not _ENVIRONMENT:
+        _ENVIRONMENT.extend(_find_environment_dirs())
+    return _ENVIRONMENT
+
+
+def _find_environment_dirs() -> list[str]:
     import site
     import sysconfig
     dirs = {sys.prefix, sys.base_prefix, sys.exec_prefix, sys.base_exec_prefix,
@@ -187,7 +196,7 @@ class recording:
 
     def _note_module(self, module) -> None:
         f = getattr(module, "__file__", None)
-        if isinstance(f, str):
+        if isinstance(f, str) and f.startswith(self._root):     # (most are elsewhere)
             p = self.recorder._keep(f)
             if p is not None and (p + os.sep).startswith(self._root + os.sep):
                 self.recorder.files.add(p)
@@ -274,9 +283,16 @@ def _mac(key: bytes, body: dict) -> str:
                     hashlib.sha256).hexdigest()
 
 
+_KEYS: dict[str, bytes] = {}
+
+
 def _user_key() -> bytes:
-    from dl.arith.cache import load_user_key
-    return load_user_key()
+    """The user's cache key (read once a process for each cache home)."""
+    from dl.arith.cache import load_user_key, user_cache_home
+    home = str(user_cache_home())
+    if home not in _KEYS:
+        _KEYS[home] = load_user_key()
+    return _KEYS[home]
 
 
 def store(cache_dir: str | None, root: Path, model: Path, position: int, entries: int,
@@ -303,8 +319,14 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
         where.mkdir(parents=True, exist_ok=True)
         path = where / (_key(body["model"], position, body["files"][_shown(
             str(script.resolve()), root)]) + ".json")
+        text = json.dumps(body, indent=1, ensure_ascii=True)
+        try:
+            if path.read_text(encoding="utf-8") == text:
+                return                        # a warm run: the same record, kept as it is
+        except (OSError, ValueError):
+            pass
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(body, indent=1, ensure_ascii=True), encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)
     except (OSError, ValueError):
         pass
