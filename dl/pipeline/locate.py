@@ -101,7 +101,6 @@ def expand_targets(targets: list[str]) -> list[str]:
     ``models/open/``), and ``'models/*.kyx'`` (quoted, or from a GitHub Action's input) every
     file it matches, sorted.  A pattern that matches nothing, or a folder without archives, is
     an error (ValueError): a gate that verifies nothing must not pass for a green one."""
-    import glob
     out: list[str] = []
     for target in targets:
         p = Path(target)
@@ -111,7 +110,8 @@ def expand_targets(targets: list[str]) -> list[str]:
             if not found:
                 raise ValueError(f"{target}: a folder without .kyx files")
             out += found
-        elif not p.exists() and glob.has_magic(target):
+        elif not p.exists() and any(c in target for c in "*?["):
+            import glob                   # only for a pattern: not at every start
             found = sorted(glob.glob(target, recursive=True))
             if not found:
                 raise ValueError(f"{target}: no file matches this pattern")
