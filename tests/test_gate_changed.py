@@ -411,7 +411,8 @@ def test_changed_fails_whenever_all_fails(project, seed):
             history.append("(records wiped)")
         selected = project.changed(green)
         changed_code, changed_out = project.dl("--changed", green)
-        all_code, all_out = project.dl("--all")
+        all_code, all_out = project.dl("--all", *(["--jobs", "2"] if rng.random() < 0.2
+                                                   else []))
         if all_code != 0:
             assert changed_code != 0, (f"seed {seed}, step {step}: --all fails, --changed "
                                        f"{green[:8]} passes after {history}\n{all_out}\n"
@@ -476,3 +477,14 @@ def test_a_script_that_starts_a_process_is_always_verified(project):
         "subprocess.run([sys.executable, '-c', 'pass'], check=True)\n\n\ndef prove(s):", 1))
     rev = _green(project)
     assert project.changed(rev) == ["hint"]
+
+
+@pytest.mark.parametrize("name", ['tab\there', 'quote"d', "new\nline", "back\\slash"])
+def test_a_model_whose_name_git_would_quote_is_verified(project, name):
+    project.write("models/plain.kyx", TRUE)
+    project.write(f"models/{name}.kyx", TRUE)
+    rev = _green(project)
+    project.write(f"models/{name}.kyx", FALSE)
+    assert project.changed(rev) == [name]
+    project.git("mv", f"project/models/{name}.kyx", f"project/models/{name}2.kyx")
+    assert project.changed(rev) == [f"{name}2"]

@@ -84,7 +84,8 @@ def git_changes(root: Path, rev: str) -> Changes:
     i = 0
     while i < len(fields):
         status = fields[i]
-        paths = fields[i + 1:i + 3] if status[:1] in "RC" else fields[i + 1:i + 2]
+        # a rename or copy names two paths (from, to), every other status one
+        paths = fields[i + 1:i + 3] if status[:1] in ("R", "C") else fields[i + 1:i + 2]
         i += 1 + len(paths)
         for p in paths:
             changed.add(str(top / p))
