@@ -1,0 +1,86 @@
+"""What `--changed`'s read records cost, and what `--changed` saves, on this repository.
+
+    .venv/bin/python bench/changed_benchmark.py
+
+1. a warm `dl verify --all` (every answer cached) with the read recorder on, and with it
+   replaced by a no-op (what the run cost before records): CPU seconds of this process, best
+   of three, so another process's load does not count;
+2. `dl verify --changed HEAD` with nothing changed (the records say so: only git and the
+   records' digests are read) against the warm `--all`;
+3. the same after a change of one proof script that another loads (intermediate.py).
+
+The figures are printed with the machine's load; nothing here is asserted.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import dl.cli as cli  # noqa: E402
+from dl.pipeline import reads  # noqa: E402
+
+
+def load() -> str:
+    return "load %.1f" % os.getloadavg()[0]
+
+
+def cpu_of(*args: str) -> float:
+    best = float("inf")
+    for _ in range(3):
+        start = time.process_time()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            cli.main(["verify", "-q", *args])
+        best = min(best, time.process_time() - start)
+    return best
+
+
+class _NoRecording:
+    def __init__(self, root, ignore=()):
+        self.recorder = reads.ReadRecorder([])
+        self.recorder.opaque = "not recorded (benchmark)"
+
+    def __enter__(self):
+        return self.recorder
+
+    def __exit__(self, *exc):
+        return None
+
+
+def main() -> None:
+    os.chdir(ROOT)
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = str(Path(tmp) / "cache")
+        cli.main(["verify", "-q", "--all", "--cache", cache])            # cold: fills it
+        with_records = cpu_of("--all", "--cache", cache)
+        real = reads.recording
+        reads.recording = _NoRecording
+        try:
+            without = cpu_of("--all", "--cache", cache)
+        finally:
+            reads.recording = real
+        print(f"warm --all: {with_records:6.2f} s CPU with read records, {without:6.2f} s "
+              f"without ({100 * (with_records / without - 1):+.0f} %)  ({load()})")
+        nothing = cpu_of("--changed", "HEAD", "--cache", cache)
+        print(f"--changed HEAD, nothing changed: {nothing:6.2f} s CPU, against {with_records:6.2f}"
+              f" s for the warm --all  ({load()})")
+        script = ROOT / "proofs" / "intermediate.py"
+        text = script.read_text(encoding="utf-8")
+        try:
+            script.write_text(text + "\n# a change\n", encoding="utf-8")
+            one = cpu_of("--changed", "HEAD", "--cache", cache)
+        finally:
+            script.write_text(text, encoding="utf-8")
+        print(f"--changed HEAD after editing proofs/intermediate.py (2 models): {one:6.2f} s CPU"
+              f"  ({load()})")
+
+
+if __name__ == "__main__":
+    main()
