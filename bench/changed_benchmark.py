@@ -3,8 +3,9 @@
     .venv/bin/python bench/changed_benchmark.py
 
 1. a warm `dl verify --all` (every answer cached) with the read recorder on, and with it
-   replaced by a no-op (what the run cost before records): CPU seconds of this process, best
-   of three, so another process's load does not count;
+   replaced by a no-op (what the run cost before records): CPU seconds of this process and
+   its children (git), best of three runs interleaved, so another process's load counts
+   little;
 2. `dl verify --changed HEAD` with nothing changed (the records say so: only git and the
    records' digests are read) against the warm `--all`;
 3. the same after a change of one proof script that another loads (intermediate.py).
@@ -32,14 +33,21 @@ def load() -> str:
     return "load %.1f" % os.getloadavg()[0]
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (git, for --changed)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def run(*args: str) -> float:
+    start = _cpu()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        cli.main(["verify", "-q", *args])
+    return _cpu() - start
+
+
 def cpu_of(*args: str) -> float:
-    best = float("inf")
-    for _ in range(3):
-        start = time.process_time()
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            cli.main(["verify", "-q", *args])
-        best = min(best, time.process_time() - start)
-    return best
+    return min(run(*args) for _ in range(3))
 
 
 class _NoRecording:
@@ -58,14 +66,17 @@ def main() -> None:
     os.chdir(ROOT)
     with tempfile.TemporaryDirectory() as tmp:
         cache = str(Path(tmp) / "cache")
-        cli.main(["verify", "-q", "--all", "--cache", cache])            # cold: fills it
-        with_records = cpu_of("--all", "--cache", cache)
+        run("--all", "--cache", cache)                                  # cold: fills it
         real = reads.recording
-        reads.recording = _NoRecording
-        try:
-            without = cpu_of("--all", "--cache", cache)
-        finally:
-            reads.recording = real
+        with_records, without = [], []
+        for _ in range(3):                    # interleaved: the same conditions for both
+            with_records.append(run("--all", "--cache", cache))
+            reads.recording = _NoRecording
+            try:
+                without.append(run("--all", "--cache", cache))
+            finally:
+                reads.recording = real
+        with_records, without = min(with_records), min(without)
         print(f"warm --all: {with_records:6.2f} s CPU with read records, {without:6.2f} s "
               f"without ({100 * (with_records / without - 1):+.0f} %)  ({load()})")
         nothing = cpu_of("--changed", "HEAD", "--cache", cache)
