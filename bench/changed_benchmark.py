@@ -10,7 +10,9 @@
    records' digests are read) against the warm `--all`;
 3. the same after a change of one proof script that another loads (intermediate.py).
 
-The figures are printed with the machine's load; nothing here is asserted.
+The figures are printed with the machine's load; nothing here is asserted.  Run it from a
+clean checkout: this script lives in the project, and a program that runs dl from inside the
+project counts as read by every proof script (so an edit of it re-verifies them all).
 """
 from __future__ import annotations
 
