@@ -381,15 +381,16 @@ def recheck_against_files(results: list[FileResult]) -> tuple[int, list[str]]:
         if failed is not None:
             missing.append(r.file)
             continue
+        from dl.parse import DefinitionError, ParseError
         for e in r.entries:
             if not e.problem:
                 continue
+            there = archive.entries[e.index] if 0 <= e.index < len(archive.entries) else None
             try:
-                there = archive.entries[e.index]
-                text = problem_text(there.expanded_problem())
-            except Exception:         # the file's entry does not expand: not comparable
-                text = None
-            if text != e.problem or there.name != e.name:
+                text = problem_text(there.expanded_problem()) if there is not None else None
+            except (DefinitionError, ParseError, RecursionError):
+                text = None           # the file's entry does not expand: not the one proved
+            if there is None or text != e.problem or there.name != e.name:
                 raise ValueError(f"{r.file}: entry {e.index} ({e.name!r}) of the reports is "
                                  f"not the file's entry {e.index} here: the reports are about "
                                  f"another version of the file")

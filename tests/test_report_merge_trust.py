@@ -134,3 +134,18 @@ def test_a_problem_that_is_not_the_files_is_refused(shards, tmp_path):
     gate.merge([one, two])                                 # the reports alone look fine
     with pytest.raises(ValueError, match="another version of the file"):
         gate.merged_report([one, two], ["s1.json", "s2.json"])
+
+
+def test_an_entry_moved_past_the_end_of_the_file_is_refused(shards, tmp_path):
+    one, two = (json.loads(p.read_text()) for p in shards)
+    (tmp_path / "m.kyx").write_text(PROVED + REFUTED)       # entry 2 is gone from the file
+    with pytest.raises(ValueError, match="another version of the file"):
+        gate.merged_report([one, two], ["s1.json", "s2.json"])
+
+
+def test_a_merge_without_the_model_files_says_so(shards, tmp_path):
+    one, two = (json.loads(p.read_text()) for p in shards)
+    (tmp_path / "m.kyx").unlink()                            # a merge job without a checkout
+    _, doc = gate.merged_report([one, two], ["s1.json", "s2.json"])
+    assert doc["merge"]["files_not_at_hand"] == ["m.kyx"]
+    assert doc["merge"]["problems_checked_against_files"] == 0
