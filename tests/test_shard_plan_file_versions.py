@@ -1,4 +1,4 @@
-"""Red team, the CI layer: shards run on two versions of a file are not one plan.
+"""Shards run on two versions of a file are not one plan (found by a red-team review).
 
 The plan record's digest named each work item's file and position but not the file's
 content.  A CI job re-run after a push (shard 1/2 on the old commit, shard 2/2 on the new one)
