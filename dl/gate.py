@@ -339,65 +339,6 @@ def results_from_json(doc: dict) -> list[FileResult]:
     return out
 
 
-_STATUSES = ("proved", "open", "refuted", "error")
-
-
-def recheck_report(doc: dict, name: str) -> None:
-    """What a report's own content can show without proving anything: every status is one
-    of the four; a digest is the digest of its problem; a ``proved`` entry has a problem, no
-    input error and no obligation that is not proved.  (A report that passes its signature
-    check and fails here was written by a dl that holds the key and is broken or forged.)"""
-    from dl.pipeline.results import problem_digest
-    files = doc.get("files", [doc]) if isinstance(doc, dict) else []
-    for f in files:
-        for e in f.get("entries", []):
-            where = f"{name}: {f.get('file')} entry {e.get('index')}"
-            status = e.get("status")
-            if status not in _STATUSES:
-                raise ValueError(f"{where}: unknown status {status!r}")
-            problem = e.get("problem") or ""
-            if (e.get("problem_sha256") or "") != (problem_digest(problem) if problem else ""):
-                raise ValueError(f"{where}: its problem_sha256 is not the digest of its problem")
-            if status == "proved":
-                bad = [o.get("label") for o in e.get("obligations", [])
-                       if o.get("status") != "proved"]
-                if bad:
-                    raise ValueError(f"{where}: says proved, but its obligation {bad[0]!r} "
-                                     f"is not proved")
-                if not problem or e.get("input_error"):
-                    raise ValueError(f"{where}: says proved, but has no problem or is an "
-                                     f"input error")
-
-
-def recheck_against_files(results: list[FileResult]) -> tuple[int, list[str]]:
-    """Each merged entry's problem against the entry at its position in the model file, where
-    the file is at hand (the merge job's checkout): (entries checked, files not at hand).  A
-    report about another version of the file, or an entry moved to another position, is an
-    error."""
-    from dl.pipeline.verdict import problem_text
-    checked, missing = 0, []
-    for r in results:
-        archive, failed = read_archive(r.file)
-        if failed is not None:
-            missing.append(r.file)
-            continue
-        from dl.parse import DefinitionError, ParseError
-        for e in r.entries:
-            if not e.problem:
-                continue
-            there = archive.entries[e.index] if 0 <= e.index < len(archive.entries) else None
-            try:
-                text = problem_text(there.expanded_problem()) if there is not None else None
-            except (DefinitionError, ParseError, RecursionError):
-                text = None           # the file's entry does not expand: not the one proved
-            if there is None or text != e.problem or there.name != e.name:
-                raise ValueError(f"{r.file}: entry {e.index} ({e.name!r}) of the reports is "
-                                 f"not the file's entry {e.index} here: the reports are about "
-                                 f"another version of the file")
-            checked += 1
-    return checked, missing
-
-
 def merge(docs: list[dict], names: list[str] | None = None) -> list[FileResult]:
     """Merge shard reports: entries of the same file are joined by position (``index``), so
     two entries of one name both stay; files keep the order in which they first appear and
@@ -407,15 +348,8 @@ def merge(docs: list[dict], names: list[str] | None = None) -> list[FileResult]:
     plan, every shard ``1..N`` present, and the merged entries exactly as many as planned — a
     CI job whose shard crashed must not merge into a green report.  Every report must carry
     a valid signature (:mod:`dl.report.signing`) and pass :func:`recheck_report`."""
-    from dl.report.signing import check
-    names = names or [f"report {i + 1}" for i in range(len(docs))]
-    for doc, name in zip(docs, names):
-        version = doc.get("schema_version") if isinstance(doc, dict) else None
-        if version != SCHEMA_VERSION:
-            raise ValueError(f"{name}: report schema_version {version!r}; this dl reads "
-                             f"{SCHEMA_VERSION}")
-        check(doc, name)
-        recheck_report(doc, name)
+    from dl.pipeline.merge_checks import check_reports
+    check_reports(docs, names or [f"report {i + 1}" for i in range(len(docs))])
     merged: dict[str, FileResult] = {}
     for doc in docs:
         for fr in results_from_json(doc):
@@ -466,15 +400,10 @@ def merged_plan(docs: list[dict]) -> dict:
     return {"shard": [1, 1], "entries": entries, "digest": digest}
 
 
-MERGE_TRUSTS = ("the verdicts of the signed shard reports: merge proves nothing again; a "
-                "report is believed because it carries a valid signature under this merge's "
-                "key (DL_REPORT_KEY, or the user's own key), so whoever holds the key can "
-                "forge one")
-
-
 def merged_report(docs: list[dict], names: list[str]) -> tuple[list[FileResult], dict]:
     """``dl report merge``: the merged results and the merged report (signed), with a
     ``"merge"`` record of what was checked and what was taken on trust."""
+    from dl.pipeline.merge_checks import MERGE_TRUSTS, recheck_against_files
     from dl.report.signing import report_key, sign
     results = merge(docs, names)
     plan = merged_plan(docs)
@@ -510,6 +439,6 @@ def default_cache_dir() -> str:
 
 
 __all__ = ["WorkItem", "plan", "shard", "run", "junit", "merge", "merged_report",
-           "recheck_report", "recheck_against_files", "results_from_json",
+           "results_from_json",
            "changed_targets", "to_json_doc", "default_cache_dir", "parse_shard",
            "plan_record", "merged_plan"]

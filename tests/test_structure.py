@@ -80,6 +80,8 @@ def test_kernel_parser_oracle_and_tactics_never_import_the_pipeline():
                            "dl.gate", "dl.report", "dl.cli", "dl.tactics", "dl.kernel")),
     ("dl.pipeline.changes", ("dl.pipeline.verdict", "dl.verify", "dl.gate", "dl.report",
                              "dl.cli", "dl.tactics", "dl.kernel")),
+    ("dl.pipeline.merge_checks", ("dl.gate", "dl.report.text", "dl.cli", "dl.tactics",
+                                  "dl.kernel")),
     ("dl.report.signing", ("dl.pipeline", "dl.verify", "dl.gate", "dl.cli", "dl.tactics",
                            "dl.kernel")),
     ("dl.verify", ("dl.gate", "dl.report", "dl.export", "dl.cli")),

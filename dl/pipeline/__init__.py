@@ -10,6 +10,8 @@
     dl.pipeline.results   EntryResult / FileResult: what reports (dl.report, dl.gate) read
     dl.pipeline.reads     what a proof script read while it ran, recorded (``--changed``)
     dl.pipeline.changes   ``--changed REV``: git's changes and the records -> models to verify
+    dl.pipeline.merge_checks  what ``dl report merge`` checks of shard reports (signatures,
+                          contents, problems against the files) and takes on trust
     dl.gate               the CI layer: plan of work items (file, position), shards, jobs,
                           cache, JUnit/JSON, merge (signed reports: dl.report.signing),
                           ``--changed``
