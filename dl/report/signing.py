@@ -20,10 +20,10 @@ The key (the threat model, also in docs/ci.md):
 What it promises: a report that ``merge`` accepts was written, byte for byte as far as its
 JSON content goes, by a ``dl verify`` (or ``dl report merge``) that held the key.  What it
 does not promise: anything about whoever holds the key — a person or a CI step that can read
-the secret can sign anything, and the merge does not prove the entries again.  It re-checks
-what it can without proving (see :func:`dl.gate.merge`): each entry's problem digest against
-its problem text, a ``proved`` entry's obligations, and, where the model file is at hand,
-the problem against the file's entry at that position.
+the secret can sign anything, and the merge does not prove the entries again.  It
+re-checks what it can without proving (:mod:`dl.pipeline.merge_checks`): each entry's
+problem digest against its problem text, a ``proved`` entry's obligations, and, where the
+model file is at hand, the problem against the file's entry at that position.
 """
 from __future__ import annotations
 
