@@ -488,3 +488,17 @@ def test_a_model_whose_name_git_would_quote_is_verified(project, name):
     assert project.changed(rev) == [name]
     project.git("mv", f"project/models/{name}.kyx", f"project/models/{name}2.kyx")
     assert project.changed(rev) == [f"{name}2"]
+
+
+def test_a_module_that_appears_where_an_import_failed_is_seen(project, monkeypatch):
+    # with `python -m dl` the project's top folder is on the module search path; a script
+    # that falls back when an import fails reads that folder's listing
+    monkeypatch.syspath_prepend(str(project.root))
+    project.write("models/hint.kyx", HINT)
+    project.write("proofs/hint.py", "import types\ntry:\n    import optional_helper as H\n"
+                  "except ImportError:\n    H = types.SimpleNamespace(OK=True)\n" + HINT_PROOF)
+    rev = _green(project)
+    assert project.changed(rev) == []
+    project.write("optional_helper.py", "OK = False\n")        # untracked, new
+    assert project.changed(rev) == ["hint"]
+    assert project.dl("--changed", rev)[0] == 1

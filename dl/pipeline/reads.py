@@ -53,6 +53,7 @@ class ReadRecorder:
         # a folder that holds the project is never left out as a whole (a project under
         # sys.prefix, say /usr/local/app, or --cache . would otherwise record nothing)
         inside = (os.path.abspath(root) + os.sep) if root else ""
+        self._inside = inside
         self._ignore = tuple(d for d in (os.path.abspath(p).rstrip(os.sep) + os.sep
                                          for p in ignore if p)
                              if not (inside and inside.startswith(d)))
@@ -92,10 +93,13 @@ class ReadRecorder:
         p = self._keep(path if path is not None else ".")
         if p is None:
             return
-        if p in self.search_path and _by_the_import_system():
+        if p in self.search_path and not (p + os.sep).startswith(self._inside or "\0") \
+                and _by_the_import_system():
             # the import system looks for every module it loads in each folder of the path
-            # dl started with (the working directory among them): that is the environment,
-            # like the installed packages; a folder a script put on sys.path is not
+            # dl started with: outside the project that is the environment, like the
+            # installed packages.  A folder of the project on that path (the working
+            # directory, with `python -m dl`) counts: a file added there could be imported
+            # where an import failed before
             return
         self.dirs.add(p)
 
