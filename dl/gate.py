@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import gc
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 from dl.digest import sha256
-from dl.pipeline.locate import project_root, scripts_affected
 from dl.pipeline.results import SCHEMA_VERSION, EntryResult, FileResult
 from dl.records import record
 from dl.tactics.core import Obligation
@@ -134,10 +134,12 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
     _configure_oracle(cache_dir, dump_dir, recheck)
     from dl.pipeline.verdict import RECHECK
     RECHECK.enabled = recheck
-    module = load_proof_module(Path(item.proof)) if item.proof else None
-    result = verify_file(item.model, None, module, timeout, progress,
-                         fallback=fallback, falsify_dir=falsify_dir, positions=[item.position],
-                         archive=archive)
+    with _reads_recorded(item, archive, falsify_dir) as keep:
+        module = load_proof_module(Path(item.proof)) if item.proof else None
+        result = verify_file(item.model, None, module, timeout, progress,
+                             fallback=fallback, falsify_dir=falsify_dir,
+                             positions=[item.position], archive=archive)
+        keep(result)
     if result.error:
         return EntryResult(item.entry, "error", 0.0, result.error, input_error=True,
                            index=item.position)
@@ -151,6 +153,31 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
                            index=item.position)
     entry.session = None            # sessions stay in the worker; results travel
     return entry
+
+
+@contextmanager
+def _reads_recorded(item: WorkItem, archive, falsify_dir: str | None):
+    """Record what the item's proof script reads while it runs (for ``--changed``, see
+    :mod:`dl.pipeline.reads`); ``keep(result)`` stores the record, beside the configured
+    proof cache, if the entry was proved."""
+    if not item.proof:
+        yield lambda result: None
+        return
+    from dl.arith import z3bridge
+    from dl.arith.cache import user_cache_home
+    from dl.pipeline import reads
+    cache = z3bridge.settings.cache
+    cache_dir = str(cache.dir) if cache is not None else None
+    root = Path(item.proof).resolve().parent.parent
+    ignore = [str(user_cache_home()),
+              *filter(None, [cache_dir, z3bridge.settings.dump_dir, falsify_dir])]
+    kept: list = []
+    with reads.recording(root, ignore) as rec:
+        yield kept.append
+    if archive is not None and kept and not kept[0].error and kept[0].entries \
+            and kept[0].entries[0].status == "proved":
+        reads.store(cache_dir, root, Path(item.model), item.position, len(archive.entries),
+                    Path(item.proof), rec)
 
 
 def _worker_init():
@@ -312,14 +339,17 @@ def results_from_json(doc: dict) -> list[FileResult]:
     return out
 
 
-def merge(docs: list[dict]) -> list[FileResult]:
+def merge(docs: list[dict], names: list[str] | None = None) -> list[FileResult]:
     """Merge shard reports: entries of the same file are joined by position (``index``), so
     two entries of one name both stay; files keep the order in which they first appear and
     entries their order in the file.  Two reports that disagree about one position (another
     problem, or another status) are an error, not a silent choice.  So is a set of reports
     that does not cover its plan: every report must carry its ``plan`` record, all from one
     plan, every shard ``1..N`` present, and the merged entries exactly as many as planned — a
-    CI job whose shard crashed must not merge into a green report."""
+    CI job whose shard crashed must not merge into a green report.  Every report must carry
+    a valid signature (:mod:`dl.report.signing`) and pass :func:`recheck_report`."""
+    from dl.pipeline.merge_checks import check_reports
+    check_reports(docs, names or [f"report {i + 1}" for i in range(len(docs))])
     merged: dict[str, FileResult] = {}
     for doc in docs:
         for fr in results_from_json(doc):
@@ -370,6 +400,21 @@ def merged_plan(docs: list[dict]) -> dict:
     return {"shard": [1, 1], "entries": entries, "digest": digest}
 
 
+def merged_report(docs: list[dict], names: list[str]) -> tuple[list[FileResult], dict]:
+    """``dl report merge``: the merged results and the merged report (signed), with a
+    ``"merge"`` record of what was checked and what was taken on trust."""
+    from dl.pipeline.merge_checks import MERGE_TRUSTS, recheck_against_files
+    from dl.report.signing import report_key, sign
+    results = merge(docs, names)
+    plan = merged_plan(docs)
+    checked, missing = recheck_against_files(results)
+    doc = to_json_doc(results, plan)
+    doc["merge"] = {"reports": len(docs), "signatures": "checked", "key": report_key()[1],
+                    "problems_checked_against_files": checked, "files_not_at_hand": missing,
+                    "trusted": MERGE_TRUSTS}
+    return results, sign(doc)
+
+
 def to_json_doc(results: list[FileResult], plan: dict | None = None) -> dict:
     from dl.report.text import to_json_doc
     return to_json_doc(results, several=True, plan=plan)
@@ -377,60 +422,14 @@ def to_json_doc(results: list[FileResult], plan: dict | None = None) -> dict:
 
 # ───────────────────────────── --changed ─────────────────────────────
 
-_TOOLKIT_FILES = frozenset({"cli.py", "pyproject.toml", "setup.py"})
-
-
-def changed_targets(rev: str, root: Path | None = None) -> tuple[list[str], str]:
-    """Model names / .kyx files whose model or proof changed since ``rev`` (uncommitted and
-    untracked changes included) in the project at ``root`` (default: the current project).
-    A model is re-verified when its ``.kyx`` changed, or its proof script, or any proof script
-    its script loads (transitively, see :func:`dl.pipeline.locate.script_dependencies`).
-    A change to the toolkit itself (dl/, cli.py, the dependency pins in pyproject.toml and
-    setup.py) re-verifies every model.  Returns (targets,
-    a note saying why)."""
-    if root is None:
-        root = project_root()
-        if root is None:
-            raise ValueError("not in a project (no models/ folder here or above)")
-    root = Path(root)
-
-    def git(*args) -> list[str]:
-        import subprocess
-        proc = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise ValueError(f"git {' '.join(args)}: {proc.stderr.strip() or 'failed'}")
-        return [line for line in proc.stdout.splitlines() if line.strip()]
-
-    # paths relative to root (git prints them relative to the top of the work tree)
-    top = Path(git("rev-parse", "--show-toplevel")[0])
-    changed = set()
-    for p in set(git("diff", "--name-only", rev, "--")) | \
-            set(git("ls-files", "--others", "--exclude-standard", "--full-name")):
-        try:
-            changed.add((top / p).resolve().relative_to(root.resolve()).as_posix())
-        except ValueError:
-            continue          # outside this project
-    models_dir = root / "models"
-    # pyproject.toml and setup.py pin the dependencies (the z3 version decides what z3 proves
-    # within its budget), so a change there is a change of the toolkit too
-    if any(p.startswith("dl/") or p in _TOOLKIT_FILES for p in changed):
-        return sorted(p.stem for p in models_dir.glob("*.kyx")), \
-            "the toolkit changed: every model is re-verified"
-    names: set[str] = set()
-    extra: list[str] = []
-    scripts = {root / p for p in changed if p.startswith("proofs/") and p.endswith(".py")}
-    for s in scripts_affected({Path(os.path.normpath(s)) for s in scripts}, root / "proofs"):
-        names.add(s.stem)
-    for p in sorted(changed):
-        path = root / p
-        if p.startswith("models/"):
-            # models/open/ holds the unsafe or unproved models: never part of the gate
-            if p.endswith(".kyx") and "/" not in p[len("models/"):]:
-                names.add(Path(p).stem)
-        elif p.endswith(".kyx") and path.exists() and str(path) not in extra:
-            extra.append(str(path))
-    targets = sorted(n for n in names if (models_dir / f"{n}.kyx").exists()) + extra
-    return targets, f"{len(targets)} changed since {rev} (proof-script dependencies followed)"
+def changed_targets(rev: str, root: Path | None = None, cache_dir: str | None = None
+                    ) -> tuple[list[str], str]:
+    """The model files ``--changed rev`` verifies in the project at ``root`` (default: the
+    current project), and a note saying why, one line per model (see
+    :mod:`dl.pipeline.changes`: never less strict than ``--all``)."""
+    from dl.pipeline.changes import changed_targets as _changed
+    targets, note, why = _changed(rev, root, cache_dir)
+    return targets, "\n".join([note, *(f"  {t}: {why[t]}" for t in targets)])
 
 
 def default_cache_dir() -> str:
@@ -439,6 +438,7 @@ def default_cache_dir() -> str:
     return str(default_answers_dir())
 
 
-__all__ = ["WorkItem", "plan", "shard", "run", "junit", "merge", "results_from_json",
+__all__ = ["WorkItem", "plan", "shard", "run", "junit", "merge", "merged_report",
+           "results_from_json",
            "changed_targets", "to_json_doc", "default_cache_dir", "parse_shard",
            "plan_record", "merged_plan"]
