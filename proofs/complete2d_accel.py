@@ -208,12 +208,22 @@ def _lemma(s: ProofSession, g: int, fact: Formula | str, label: str, using: list
     return lemma(s, g, _f(fact), label, using=[u for u in map(_f, using) if u in ante])
 
 
+def _lemma_about(about_a: tuple):
+    """:func:`_lemma`, with the facts ``about_a`` appended to every ``using`` list."""
+    if not about_a:
+        return _lemma
+    return lambda s, g, fact, label, using: _lemma(s, g, fact, label, [*using, *about_a])
+
+
 def prove_axis(s: ProofSession, g: int, ax: Axis, branch: str, a: str, where: str,
-               start=None) -> int:
+               start=None, about_a: tuple = ()) -> int:
     """Lo and Hi at the end of the interval on one axis (the argument of the module doc);
     ``a`` is the acceleration the branch chose, ``start`` restates a fact of the model about
-    the ghosts of the start of the interval (default: :func:`at_start`)."""
+    the ghosts of the start of the interval (default: :func:`at_start`).  ``about_a``: facts
+    that fix ``a`` when it is a variable (a controller that chooses by ``a := *; ?...``, as
+    the generated 2D chain's does), added to every lemma whose truth depends on its value."""
     start = start or at_start
+    _lemma = _lemma_about(about_a)
     K = ax.acc
     G0, W0, vmin, vmax = f"({ax.P0}-{ax.Q0})", ax.W0, f"({ax.vmin})", f"({ax.vmax})"
     gap = f"({ax.p}-{ax.q})"
