@@ -182,12 +182,13 @@ def prove_with(s: ProofSession, d: Design) -> None:
         prove_branch(s, h, d)
 
 
-def prove_post(s: ProofSession, g: int, d: Design = DESIGN, label: str = "Post") -> None:
+def prove_post(s: ProofSession, g: int, d: Design = DESIGN, label: str = "Post",
+               where: str | None = None) -> None:
     """The band and the drive limits from the invariant: |r - f| >= minfd from the y-envelope
     Lo; |r - f| <= maxfd from the box, by the triangle inequality with the offsets of f from h
     (and of the tracked point from its robot r)."""
     g = flatten(s, g)
-    s.relabel(g, label)
+    s.relabel(g, where or label)
     t, Y, X, rn = d.t, d.Y, d.X, d.robot_name
     units = [d.unit, *([d.lead_offset[2]] if d.lead_offset else [])]
     g = _lemma(s, g, t("{ry}-{fy}>=minfd"),

@@ -51,7 +51,10 @@ def vy(k: int) -> str:
     return f"fvy{k}"
 
 
-_ROBOT_VAR = re.compile(r"f(?:v)?[xy]([0-9]+)(?:_[0-9]+)?\Z")
+# the intermediate chain's followers (fxk, fyk, fvxk, fvyk) and the 2D chain's
+# (dl/chain/model2d.py: also fvk, fdxk, fdyk, wk, ahxk, ahyk, hxk, hyk, hvxk, hvyk)
+_ROBOT_VAR = re.compile(r"(?:fvx|fvy|fx|fy|fv|fdx|fdy|w|ahx|ahy|hx|hy|hvx|hvy)([0-9]+)"
+                        r"(?:_[0-9]+)?\Z")
 _LEADER_VARS = frozenset({"lx", "ly", "lv", "ldx", "ldy", "la", "r"})
 
 
