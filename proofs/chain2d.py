@@ -75,7 +75,11 @@ def prove(s: ProofSession) -> None:
     if n < 1 or not any(v.startswith("fdx") for v in free_vars(s.sequent(g).succ[0])):
         raise TacticFailed("not a 2D chain model: no follower variables fx1, fdx1, ...")
     g = flatten(s, g)
-    init, step, post = loop_invariant(s, g, model2d.loop_invariant(n))
+    constants = [f for f in s.sequent(g).ante if free_vars(f) <= model2d.PARAMETERS]
+    if not constants:
+        raise TacticFailed("the model makes no assumption about its parameters")
+    init, step, post = loop_invariant(
+        s, g, model2d.loop_invariant(n, " & ".join(f"({f})" for f in constants)))
     prove_init(s, init, n)
     prove_post(s, post, n)
     prove_step(s, step, n)
@@ -134,7 +138,11 @@ def _cases(s: ProofSession, g: int, f: Formula) -> list[int]:
     """Split the disjunction ``f`` of the antecedent into one goal per disjunct (∨L)."""
     if not isinstance(f, Or):
         return [flatten(s, g)]
-    pos = -(s.sequent(g).ante.index(f) + 1)
+    ante = s.sequent(g).ante
+    if f not in ante:          # it read a quantity the ODE changes: dW did not keep it
+        raise TacticFailed(f"the follower's choice {f} is not a fact after the ODE: it reads "
+                           "a quantity that changes along the ODE")
+    pos = -(ante.index(f) + 1)
     left, right = s.apply(g, "orL", pos)
     return _cases(s, left, f.left) + _cases(s, right, f.right)
 
@@ -161,12 +169,12 @@ def prove_link(s: ProofSession, g: int, k: int, n: int) -> None:
     lead_start = [f"Lx={ox}", f"Ly={oy}", *d.lead_start]
     facts = [f for ax in d.axes for f in (*ax.range, ax.lo_env, ax.hi_env)]
     g = _lemma(s, g, conj([d.at_start(f) for f in facts]),
-               f"{d.where} › the invariant about h, about the observations",
+               "the invariant about h, about the observations",
                [*facts, *d.observed, *lead_start])
     choices = _choices(s, g, d)
     frozen = [substitute(f, to_ghosts) for f in choices]
     for f, c in zip(frozen, choices):
-        g = _lemma(s, g, f, f"{d.where} › the controller's choice, about the ghosts",
+        g = _lemma(s, g, f, "the controller's choice, about the ghosts",
                    [c, f"Lx={ox}", f"Ly={oy}"])
     g = flatten(s, g)
 
@@ -174,18 +182,18 @@ def prove_link(s: ProofSession, g: int, k: int, n: int) -> None:
     start = ["t=0", *lead_start, *d.observed]
     accel = {"x": d.names["ahx"], "y": d.names["ahy"]}
     cut1, label1, using1, init1 = d.heading
-    g = differential_invariant(s, g, cut1, f"{d.where} › {label1}", using=using1,
+    g = differential_invariant(s, g, cut1, label1, using=using1,
                                init_using=init1)
     g = differential_invariant(
         s, g, " & ".join(f"{ax.leader_lo} & {ax.leader_hi}" for ax in d.axes),
-        f"{d.where} › cut 2: {d.lead_name}'s displacement lies in [-Vb*t,V*t] (y) and "
+        f"cut 2: {d.lead_name}'s displacement lies in [-Vb*t,V*t] (y) and "
         f"[-V*t,V*t] (x): {d.lead_why}", using=d.lead_velocity, init_using=start)
     vel = {ax.name: f"{ax.v}={ax.W0}+({accel[ax.name]})*t" for ax in d.axes}
     pos = {ax.name: f"{ax.q}={ax.Q0}+{ax.W0}*t+({accel[ax.name]})/2*t^2" for ax in d.axes}
     g = differential_invariant(s, g, " & ".join(vel.values()),
-                               f"{d.where} › cut 3: h'' = (ahx,ahy): the inner loop "
+                               "cut 3: h'' = (ahx,ahy): the inner loop "
                                "linearises the drive", using=[d.unit, "eps>0"], init_using=start)
-    g = differential_invariant(s, g, " & ".join(pos.values()), f"{d.where} › cut 4: h's position",
+    g = differential_invariant(s, g, " & ".join(pos.values()), "cut 4: h's position",
                                using=list(vel.values()), init_using=start)
 
     # 3. after the ODE: the other followers' limiters (from the domain) play no part

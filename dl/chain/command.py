@@ -1,5 +1,8 @@
-"""``dl chain N [--json [OUT]] [-o FILE.kyx]``: generate the model of a leader and N followers,
-prove it with the generated compositional proof, and report exactly like ``dl verify``.
+"""``dl chain N [--follower intermediate|2d] [--json [OUT]] [-o FILE.kyx]``: generate the model of
+a leader and N followers, prove it with the generated compositional proof, and report exactly
+like ``dl verify``.  ``--follower intermediate`` (the default) chains section-5 followers
+(dl/chain/model.py, dl/chain/proof.py); ``--follower 2d`` chains differential-drive followers,
+each tracking its predecessor's look-ahead point (dl/chain/model2d.py, proofs/chain2d.py).
 
 Exit status as ``dl verify``: 0 proved, 1 some obligation open (or the proof stopped),
 2 usage error or a file that cannot be written.
@@ -18,12 +21,18 @@ from contextlib import contextmanager
 from pathlib import Path
 
 EXIT_PROVED, EXIT_NOT_PROVED, EXIT_USAGE = 0, 1, 2
+FOLLOWERS = ("intermediate", "2d")
 
 HELP = """\
-Generate the model of a leader and N followers in a chain (follower k chases the point minfd
-below where it observed robot k-1; one time trigger), prove it with the generated
-compositional proof (dl/chain/proof.py: one intermediate-model proof per link), and print the
-outline exactly as `dl verify` does.
+Generate the model of a leader and N followers in a chain, prove it with the generated
+compositional proof (one proof per link), and print the outline exactly as `dl verify` does.
+
+  --follower intermediate (default): follower k chases the point minfd below where it observed
+    robot k-1, its velocity set anew at each decision (section 5; dl/chain/proof.py: one
+    intermediate-model proof per link)
+  --follower 2d: follower k is the differential-drive follower of models/complete2d.kyx and
+    tracks the look-ahead point of follower k-1 (proofs/chain2d.py: one complete-2D proof per
+    link); the band and every follower's drive limits are proved
 
   dl chain 3                       prove the chain of 3 followers
   dl chain 32 -q                   only the summary lines
@@ -32,9 +41,12 @@ outline exactly as `dl verify` does.
   dl chain 3 --plot c3.png         also simulate a run: all paths, every link in its band
   dl chain 3 --mutant chase:2      a known-bad variant: follower 2 chases robot 1 itself
   dl chain 2 --mutant speed:1      a known-bad variant: the leader twice as fast
+  dl chain 8 --follower 2d         a chain of 8 differential-drive followers
+  dl chain 3 --follower 2d --mutant accel:2
+                                   follower 2 accelerates at 2*Ah after a test made for Ah
 
 A file written with -o to models/chain.kyx is proved by `dl verify chain` and explained by
-`dl explain chain` (proofs/chain.py runs the same generated proof).
+`dl explain chain` (proofs/chain.py runs the same generated proof, for either follower).
 
 exit status: 0 proved, 1 something open or failed, 2 usage error.
 """
@@ -61,9 +73,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="OUT.png",
                    help="also simulate one run and plot every robot's path and every link's "
                         "distance in its band (PNG, SVG or PDF; needs matplotlib)")
+    p.add_argument("--follower", choices=FOLLOWERS, default="intermediate",
+                   help="which follower the chain is made of: intermediate (section 5, the "
+                        "default) or 2d (the differential-drive follower of complete2d.kyx)")
     p.add_argument("--mutant", metavar="KIND:LINK",
                    help="generate a known-bad variant instead: speed:1 (the leader's speed "
-                        "bound doubled) or chase:K (follower K chases robot K-1 itself)")
+                        "bound doubled), chase:K (intermediate: follower K chases robot K-1 "
+                        "itself) or accel:K (2d: follower K accelerates at 2*Ah)")
     p.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="z3 time limit per obligation (default 10)")
     p.add_argument("--cache", metavar="DIR", default=None,
@@ -96,29 +112,44 @@ def _err(msg: str) -> int:
     return EXIT_USAGE
 
 
-def parse_mutant(spec: str | None):
-    from dl.chain.model import MUTANTS, Mutant
+def parse_mutant(spec: str | None, follower: str = "intermediate"):
+    if follower == "2d":
+        from dl.chain.model2d import MUTANTS, Mutant
+    else:
+        from dl.chain.model import MUTANTS, Mutant
     if not spec:
         return None
     kind, _, link = spec.partition(":")
     if kind not in MUTANTS or not link.isdigit():
         raise ValueError(f"--mutant takes KIND:LINK with KIND one of {', '.join(MUTANTS)}, "
-                         f"e.g. chase:2, not {spec!r}")
+                         f"e.g. {MUTANTS[-1]}:2, not {spec!r}")
     return Mutant(kind, int(link))
+
+
+def chain_of(follower: str):
+    """(chain_text, prove, method, overview) for the chain of ``follower``s."""
+    if follower == "2d":
+        from dl.chain.model2d import chain_text
+        from dl.verify import PROOFS_DIR, load_proof_module
+        module = load_proof_module(PROOFS_DIR / "chain2d.py")
+        return chain_text, module.prove, "proof script chain2d.py", module.__doc__
+    from dl.chain import proof
+    from dl.chain.model import chain_text
+    return chain_text, proof.prove, "proof dl/chain/proof.py", proof.__doc__
 
 
 def run(args: argparse.Namespace) -> int:
     from dl.arith import z3bridge
-    from dl.chain.model import chain_text
-    from dl.chain.proof import prove
     from dl.parse import ParseError, parse_archive
     from dl.report.text import render_file, summary, to_json
     from dl.verify import FileResult, verify_entry
 
     if args.timeout <= 0:
         return _err("dl chain: --timeout must be positive")
+    follower = getattr(args, "follower", "intermediate")
+    chain_text, prove, method, overview = chain_of(follower)
     try:
-        text = chain_text(args.n, parse_mutant(args.mutant))
+        text = chain_text(args.n, parse_mutant(args.mutant, follower))
     except ValueError as exc:
         return _err(f"dl chain: {exc}")
     shown = args.output or f"<dl chain {args.n}>"
@@ -142,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
         z3bridge.configure(cache=ProofCache(args.cache))
     try:
         with paused_gc():
-            result = verify_entry(entry, prove, "proof dl/chain/proof.py", args.timeout,
+            result = verify_entry(entry, prove, method, args.timeout,
                                   progress, index=0)     # the generated file's one entry
     finally:
         z3bridge.configure(*saved)
@@ -161,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
             except OSError as exc:
                 return _err(f"{args.json}: cannot write: {exc.strerror or exc}")
     if args.explain:
-        code = _write_explanation(args.explain, result, entry)
+        code = _write_explanation(args.explain, result, entry, overview)
         if code:
             return code
     if args.plot:
@@ -198,13 +229,13 @@ def _plot(out: str, entry, n: int, quiet: bool) -> int:
     return 0
 
 
-def _write_explanation(out: str, result, entry) -> int:
+def _write_explanation(out: str, result, entry, overview: str | None = None) -> int:
     from dl.chain import proof
     from dl.report.explain import explain
     fmt = {".md": "md", ".markdown": "md", ".html": "html", ".tex": "tex"}.get(
         Path(out).suffix, "text")
     try:
-        Path(out).write_text(explain(result, entry, fmt, overview=proof.__doc__),
+        Path(out).write_text(explain(result, entry, fmt, overview=overview or proof.__doc__),
                              encoding="utf-8")
     except OSError as exc:
         return _err(f"{out}: cannot write: {exc.strerror or exc}")

@@ -37,6 +37,8 @@ CONSTANTS = ("A>0 & B>0 & T>0 & minr>0 & V>0 & 0<=Vb & Vb<=V & Ah>0 & eps>0 & mi
              " & Gx^2+Gy^2<=(maxfd-2*eps)^2"
              " & FA*eps>=2*V^2+2*Ah*eps & AW*eps^2>=V^2+2*Ah*eps & Wmax>0 & (eps*Wmax)^2>=2*V^2")
 LEADER_FACTS = "0<=lv & lv<=V & lv*ldy>=-Vb & ldx^2+ldy^2=1"
+PARAMETERS = frozenset({"A", "B", "T", "minr", "V", "Vb", "Ah", "eps", "FA", "AW", "Wmax", "Gx",
+                        "Gy", "minfd", "maxfd"})
 YLO = "(minfd+2*eps)"
 
 FOLLOWER_VARS = ("fx", "fy", "fv", "fdx", "fdy", "w", "ahx", "ahy", "hx", "hy", "hvx", "hvy")
@@ -90,23 +92,25 @@ def link_invariant(k: int) -> str:
         "2*Ah*(Gx-({px}-({fx}+eps*{fdx})))>=(V-({fv}*{fdx}-eps*{w}*{fdy}))^2"]))
 
 
-def link_group(k: int) -> str:
+def link_group(k: int, constants: str = CONSTANTS) -> str:
     """Link k's part of the invariant; link 1's also carries the constants and the leader."""
     if k == 1:
-        return f"{CONSTANTS} & {LEADER_FACTS} & {link_invariant(1)}"
+        return f"{constants} & {LEADER_FACTS} & {link_invariant(1)}"
     return link_invariant(k)
 
 
-def invariant_tree(lo: int, hi: int) -> str:
+def invariant_tree(lo: int, hi: int, constants: str = CONSTANTS) -> str:
     if lo == hi:
-        return f"({link_group(lo)})"
+        return f"({link_group(lo, constants)})"
     (a, b), (c, d) = halves(lo, hi)
-    return f"({invariant_tree(a, b)} & {invariant_tree(c, d)})"
+    return f"({invariant_tree(a, b, constants)} & {invariant_tree(c, d, constants)})"
 
 
-def loop_invariant(n: int) -> str:
-    """J1 & ... & JN as a balanced tree (as dl/chain/model.py's, for the proof's split)."""
-    return invariant_tree(1, n)
+def loop_invariant(n: int, constants: str = CONSTANTS) -> str:
+    """J1 & ... & JN as a balanced tree (as dl/chain/model.py's, for the proof's split).
+    ``constants``: the assumptions about the parameters (the proof passes the model's own, so
+    that a model with other assumptions is checked where they are used, not at Init)."""
+    return invariant_tree(1, n, constants)
 
 
 def y_test(k: int) -> str:
