@@ -5,6 +5,10 @@ wall times (linear growth doubles the time with N).  The load average is printed
 row: the machine is shared, so read the ratios next to it.
 
     .venv/bin/python bench/chain_benchmark.py [--sizes 1,2,4,8,16,32] [--profile N [--profile-out F]]
+    .venv/bin/python bench/chain_benchmark.py --follower 2d --sizes 1,2,4,8
+
+``--follower 2d`` measures the chain of differential-drive followers (dl/chain/model2d.py,
+proofs/chain2d.py) instead of the section-5 chain.
 
 No proof cache (every obligation goes to z3).  Timings are printed, never asserted.
 """
@@ -24,8 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 from dl.arith import z3bridge  # noqa: E402
 from dl.chain.command import paused_gc  # noqa: E402
-from dl.chain.model import chain_text  # noqa: E402
-from dl.chain.proof import prove  # noqa: E402
+from dl.chain.command import FOLLOWERS, chain_of  # noqa: E402
 from dl.parse import parse_archive  # noqa: E402
 from dl.verify import verify_entry  # noqa: E402
 
@@ -53,7 +56,8 @@ class Z3Clock:
         z3bridge.decide = timed
 
 
-_ROBOT_NAME = re.compile(r"\b(?:f(?:v)?[xy]([0-9]+)|(lx|ly|lv|ldx|ldy|la|r))\b")
+_ROBOT_NAME = re.compile(r"\b(?:(?:fvx|fvy|fx|fy|fv|fdx|fdy|w|ahx|ahy|hx|hy|hvx|hvy)([0-9]+)"
+                         r"|(lx|ly|lv|ldx|ldy|la|r))\b")
 
 
 def robots_in_text(text: str) -> int:
@@ -62,7 +66,8 @@ def robots_in_text(text: str) -> int:
     return len({m.group(1) or "0" for m in _ROBOT_NAME.finditer(text)})
 
 
-def measure(n: int):
+def measure(n: int, follower: str = "intermediate"):
+    chain_text, prove, _, _ = chain_of(follower)
     entry = parse_archive(chain_text(n), f"<chain {n}>").entries[0]
     load = os.getloadavg()[0]
     Z3Clock.cpu = 0.0
@@ -83,6 +88,8 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=1, metavar="R",
                    help="prove each size R times and keep the run with the least CPU time "
                         "(the machine is shared: the minimum is the least disturbed run)")
+    p.add_argument("--follower", choices=FOLLOWERS, default="intermediate",
+                   help="the chain's followers (as `dl chain --follower`)")
     p.add_argument("--profile", type=int, metavar="N",
                    help="profile the proof of N followers and print the top functions "
                         "(by cumulative and by own time)")
@@ -93,7 +100,7 @@ def main(argv=None) -> int:
     if args.profile:
         prof = cProfile.Profile()
         prof.enable()
-        measure(args.profile)
+        measure(args.profile, args.follower)
         prof.disable()
         print(f"profile of N = {args.profile}, load {os.getloadavg()[0]:.1f}")
         stats = pstats.Stats(prof)
@@ -108,7 +115,7 @@ def main(argv=None) -> int:
           f"{'wall x':>6} {'cpu x':>6} {'z3cpu x':>7} {'z3 ms/q':>7} {'load':>5}")
     prev = None
     for n in sizes:
-        runs = [measure(n) for _ in range(max(args.repeat, 1))]
+        runs = [measure(n, args.follower) for _ in range(max(args.repeat, 1))]
         result, wall, cpu, z3s, z3cpu, steps, widest, biggest, load = min(runs,
                                                                            key=lambda r: r[2])
         ratios = (f"{wall / prev[0]:6.2f} {cpu / prev[1]:6.2f} {z3cpu / prev[2]:7.2f}" if prev
