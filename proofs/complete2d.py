@@ -24,7 +24,8 @@ The argument is written once, for a :class:`Design`: the names of the model's te
 (the follower's variables, the point it tracks, the leader's approach bound, the y-window).
 ``DESIGN`` is models/complete2d.kyx; ``COROLLARY`` is models/complete2d_vb.kyx, the same model
 with Vb replaced by V (proved by proofs/complete2d_vb.py through :func:`prove_with`); the
-generated chain of 2D followers (proofs/chain2d.py) makes one design per link.
+generated chain of 2D followers (proofs/chain2d.py) makes one design per link, and S2
+(proofs/complete2d_heading.py) one for the point behind the leader's heading.
 """
 from __future__ import annotations
 
@@ -56,11 +57,12 @@ class Design:
     written in the model's formulas; ``lead_obs``: the variables its controller reads for it
     when it decides (both ``lx, ly`` for a leader; an observation variable for a point that is
     not a state variable), and ``lead_start``: facts tying those to ``lead`` at the decision.
-    ``lead_velocity``: the facts from which the tracked point's velocity lies in the box
-    ``[-V,V] x [-vb,V]`` (cut 2).  ``leader_facts``: what the loop invariant says about the
+    ``vt``: the tracked point's top speed per axis (``V``; ``Vp`` for the point behind the
+    leader's heading).  ``lead_velocity``: the facts from which the tracked point's velocity
+    lies in the box ``[-vt,vt] x [-vb,vt]`` (cut 2), ``lead_why`` what they say (a label).  ``leader_facts``: what the loop invariant says about the
     leader (None: nothing, it is another link's).  ``heading``: cut 1 and the facts its
-    derivative needs.  ``ylo``, ``window_y``, ``radius``: the y-window ``[ylo, Gy]`` for h, its
-    design condition, and the radius left for |p - h|.  ``robot``, ``lead_offset``: the
+    derivative needs.  ``ylo``, ``window_y``, ``window_x``, ``radius``: the y-window
+    ``[ylo, Gy]`` for h, the two design conditions, and the radius left for |p - h|.  ``robot``, ``lead_offset``: the
     position of the robot at the tracked point and the tracked point's offset from it (None:
     the robot is the point), for the band in Post.  ``chosen``: how the branch's accelerations
     appear — ``"substituted"`` (``ahx := Ah`` substituted into the ODE) or ``"variable"``
@@ -75,17 +77,20 @@ class Design:
                  robot: tuple[str, str] = ("lx", "ly"), lead_offset: tuple | None = None,
                  chosen: str = "substituted", parameters: frozenset[str] | None = None,
                  where: str = "Step", point: str = "l", robot_name: str = "l",
-                 lead_name: str = "the leader"):
-        self.vb = vb
+                 lead_name: str = "the leader", lead_why: str | None = None, vt: str = "V",
+                 window_x: str | None = None):
+        self.vb, self.vt = vb, vt
         self.names = n = {v: v for v in FOLLOWER} | dict(names or {})
         self.lead, self.lead_obs, self.robot = lead, lead_obs, robot
         self.lead_offset, self.chosen, self.where = lead_offset, chosen, where
         # in labels: the tracked point, the robot at it, what it is
         self.point, self.robot_name, self.lead_name = point, robot_name, lead_name
-        self.lead_why = ("its speed is <= V" + ("" if vb == "V" else f", its approach speed <= {vb}")
-                         if lead_velocity is None else "its velocity lies in the leader's box")
+        self.lead_why = (("its speed is <= V" + ("" if vb == "V" else
+                                                 f", its approach speed <= {vb}"))
+                         if lead_velocity is None else lead_why
+                         or "its velocity lies in the leader's box")
         self.radius, self.radius_fact, self.ylo = radius, radius_fact, ylo
-        self.fmt = dict(n, px=lead[0], py=lead[1], ox=lead_obs[0], oy=lead_obs[1], vb=vb,
+        self.fmt = dict(n, px=lead[0], py=lead[1], ox=lead_obs[0], oy=lead_obs[1], vb=vb, vt=vt,
                         ylo=ylo, rx=robot[0], ry=robot[1])
         t = self.t
         approach = "" if vb == "V" else f" & lv*ldy>=-{vb}"
@@ -109,31 +114,33 @@ class Design:
         self.observed = [t("{hx}={fx}+eps*{fdx}"), t("{hy}={fy}+eps*{fdy}"),
                          t("{hvx}={fv}*{fdx}-eps*{w}*{fdy}"), t("{hvy}={fv}*{fdy}+eps*{w}*{fdx}")]
         self.Y = Axis(
-            "y", lead[1], self.hy, self.hvy, "Ly", n["hy"], n["hvy"], f"-{vb}", "V", ylo, "Gy",
-            window_y or f"2*Ah*(Gy-minfd-eps)>=(V+{vb}+2*Ah*T)^2",
-            (t("-{vb}<={fv}*{fdy}+eps*{w}*{fdx}"), t("{fv}*{fdy}+eps*{w}*{fdx}<=V")),
+            "y", lead[1], self.hy, self.hvy, "Ly", n["hy"], n["hvy"], f"-{vb}", vt, ylo, "Gy",
+            window_y or f"2*Ah*(Gy-minfd-eps)>=({vt}+{vb}+2*Ah*T)^2",
+            (t("-{vb}<={fv}*{fdy}+eps*{w}*{fdx}"), t("{fv}*{fdy}+eps*{w}*{fdx}<={vt}")),
             t("2*Ah*({py}-({fy}+eps*{fdy})-{ylo})>=({fv}*{fdy}+eps*{w}*{fdx}+{vb})^2"),
-            t("2*Ah*(Gy-({py}-({fy}+eps*{fdy})))>=(V-({fv}*{fdy}+eps*{w}*{fdx}))^2"),
+            t("2*Ah*(Gy-({py}-({fy}+eps*{fdy})))>=({vt}-({fv}*{fdy}+eps*{w}*{fdx}))^2"),
             t("2*Ah*({oy}-{hy}-{ylo}-({hvy}+{vb})*T-Ah*T^2/2)>=({hvy}+{vb}+Ah*T)^2"),
-            t("{hvy}<V"), t("{hvy}>-{vb}"), t("{py}-Ly>=-{vb}*t"), t("{py}-Ly<=V*t"), acc="Ah")
+            t("{hvy}<{vt}"), t("{hvy}>-{vb}"), t("{py}-Ly>=-{vb}*t"), t("{py}-Ly<={vt}*t"),
+            acc="Ah")
         self.X = Axis(
-            "x", lead[0], self.hx, self.hvx, "Lx", n["hx"], n["hvx"], "-V", "V", "(-Gx)", "Gx",
-            "Ah*Gx>=(V+Ah*T)^2",
-            (t("-V<={fv}*{fdx}-eps*{w}*{fdy}"), t("{fv}*{fdx}-eps*{w}*{fdy}<=V")),
-            t("2*Ah*({px}-({fx}+eps*{fdx})+Gx)>=({fv}*{fdx}-eps*{w}*{fdy}+V)^2"),
-            t("2*Ah*(Gx-({px}-({fx}+eps*{fdx})))>=(V-({fv}*{fdx}-eps*{w}*{fdy}))^2"),
-            t("2*Ah*({ox}-{hx}+Gx-({hvx}+V)*T-Ah*T^2/2)>=({hvx}+V+Ah*T)^2"),
-            t("{hvx}<V"), t("{hvx}>-V"), t("{px}-Lx>=-V*t"), t("{px}-Lx<=V*t"), acc="Ah")
+            "x", lead[0], self.hx, self.hvx, "Lx", n["hx"], n["hvx"], f"-{vt}", vt, "(-Gx)", "Gx",
+            window_x or f"Ah*Gx>=({vt}+Ah*T)^2",
+            (t("-{vt}<={fv}*{fdx}-eps*{w}*{fdy}"), t("{fv}*{fdx}-eps*{w}*{fdy}<={vt}")),
+            t("2*Ah*({px}-({fx}+eps*{fdx})+Gx)>=({fv}*{fdx}-eps*{w}*{fdy}+{vt})^2"),
+            t("2*Ah*(Gx-({px}-({fx}+eps*{fdx})))>=({vt}-({fv}*{fdx}-eps*{w}*{fdy}))^2"),
+            t("2*Ah*({ox}-{hx}+Gx-({hvx}+{vt})*T-Ah*T^2/2)>=({hvx}+{vt}+Ah*T)^2"),
+            t("{hvx}<{vt}"), t("{hvx}>-{vt}"), t("{px}-Lx>=-{vt}*t"), t("{px}-Lx<={vt}*t"),
+            acc="Ah")
         self.axes = (self.Y, self.X)
         # the invariant's facts about h, restated about the observations (the ghosts of h)
         Y, X = self.Y, self.X
         self.about_ghosts = {
-            Y.range[0]: t("-{vb}<={hvy}"), Y.range[1]: t("{hvy}<=V"),
+            Y.range[0]: t("-{vb}<={hvy}"), Y.range[1]: t("{hvy}<={vt}"),
             Y.lo_env: t("2*Ah*(Ly-{hy}-{ylo})>=({hvy}+{vb})^2"),
-            Y.hi_env: t("2*Ah*(Gy-(Ly-{hy}))>=(V-{hvy})^2"),
-            X.range[0]: t("-V<={hvx}"), X.range[1]: t("{hvx}<=V"),
-            X.lo_env: t("2*Ah*(Lx-{hx}+Gx)>=({hvx}+V)^2"),
-            X.hi_env: t("2*Ah*(Gx-(Lx-{hx}))>=(V-{hvx})^2"),
+            Y.hi_env: t("2*Ah*(Gy-(Ly-{hy}))>=({vt}-{hvy})^2"),
+            X.range[0]: t("-{vt}<={hvx}"), X.range[1]: t("{hvx}<={vt}"),
+            X.lo_env: t("2*Ah*(Lx-{hx}+Gx)>=({hvx}+{vt})^2"),
+            X.hi_env: t("2*Ah*(Gx-(Lx-{hx}))>=({vt}-{hvx})^2"),
         }
 
     def t(self, template: str) -> str:
@@ -172,12 +179,13 @@ def prove(s: ProofSession) -> None:
     prove_with(s, DESIGN)
 
 
-def prove_with(s: ProofSession, d: Design) -> None:
+def prove_with(s: ProofSession, d: Design, post=None) -> None:
+    """The proof for design ``d``; ``post(s, goal, d)`` proves Post (default: the band)."""
     g = flatten(s, s.goals()[0])
-    init, step, post = loop_invariant(s, g, invariant_of(s, g, d))
+    init, step, post_goal = loop_invariant(s, g, invariant_of(s, g, d))
     s.relabel(init, "Init")
     close_conjuncts(s, flatten(s, init), "Init")
-    prove_post(s, post, d)
+    (post or prove_post)(s, post_goal, d)
     for h in run_program_branches(s, flatten(s, step)):
         prove_branch(s, h, d)
 
@@ -244,27 +252,27 @@ def prove_post(s: ProofSession, g: int, d: Design = DESIGN, label: str = "Post",
 
 def drive_limits(s: ProofSession, g: int, d: Design = DESIGN) -> int:
     """|w| <= Wmax, |fa| <= FA, |alpha| <= AW from |h'|^2 <= 2V^2 (item 4 of the module doc)."""
-    t, vb = d.t, d.vb
+    t, vb, V = d.t, d.vb, d.vt
     unit = d.unit
-    bound = [f"0<={vb}", f"{vb}<=V"] if vb != "V" else []
-    box = [*d.Y.range, *d.X.range, *bound, "V>0"]
+    bound = [f"0<={vb}", f"{vb}<={V}"] if vb != V else []
+    box = [*d.Y.range, *d.X.range, *bound, f"{V}>0"]
     g = ghost(s, g, "px", t("{fv}*{fdx}-eps*{w}*{fdy}"), "h' (x)")
     g = ghost(s, g, "py", t("{fv}*{fdy}+eps*{w}*{fdx}"), "h' (y)")
     hv = [t("px={fv}*{fdx}-eps*{w}*{fdy}"), t("py={fv}*{fdy}+eps*{w}*{fdx}")]
-    g = _lemma(s, g, f"-V<=px & px<=V & -{vb}<=py & py<=V", "drive: h' lies in the velocity box",
-               using=[*hv, *box])
+    g = _lemma(s, g, f"-{V}<=px & px<={V} & -{vb}<=py & py<={V}",
+               "drive: h' lies in the velocity box", using=[*hv, *box])
     g = flatten(s, g)
-    g = _lemma(s, g, "px^2+py^2<=2*V^2",
-               "drive: |h'|^2 <= 2V^2" + (f" ({vb} <= V)" if vb != "V" else ""),
-               using=["-V<=px", "px<=V", f"-{vb}<=py", "py<=V", *bound, "V>0"])
+    g = _lemma(s, g, f"px^2+py^2<=2*{V}^2",
+               f"drive: |h'|^2 <= 2{V}^2" + (f" ({vb} <= {V})" if vb != V else ""),
+               using=[f"-{V}<=px", f"px<={V}", f"-{vb}<=py", f"py<={V}", *bound, f"{V}>0"])
     g = _lemma(s, g, t("px^2+py^2=({fv}^2+eps^2*{w}^2)*({fdx}^2+{fdy}^2)"),
                "drive: |h'|^2 = (fv^2 + eps^2 w^2)*|fd|^2", using=hv)
-    g = _lemma(s, g, t("{fv}^2+eps^2*{w}^2<=2*V^2"), "drive: fv^2 + eps^2 w^2 <= 2V^2",
-               using=["px^2+py^2<=2*V^2", t("px^2+py^2=({fv}^2+eps^2*{w}^2)*({fdx}^2+{fdy}^2)"),
-                      unit])
-    speed = t("{fv}^2+eps^2*{w}^2<=2*V^2")
+    g = _lemma(s, g, t("{fv}^2+eps^2*{w}^2<=2*{vt}^2"), f"drive: fv^2 + eps^2 w^2 <= 2{V}^2",
+               using=[f"px^2+py^2<=2*{V}^2",
+                      t("px^2+py^2=({fv}^2+eps^2*{w}^2)*({fdx}^2+{fdy}^2)"), unit])
+    speed = t("{fv}^2+eps^2*{w}^2<=2*{vt}^2")
     g = _lemma(s, g, t("{w}^2<=Wmax^2"), "drive: |w| <= Wmax",
-               using=[speed, "(eps*Wmax)^2>=2*V^2", "eps>0", "Wmax>0"])
+               using=[speed, f"(eps*Wmax)^2>=2*{V}^2", "eps>0", "Wmax>0"])
     along, across = t("{ahx}*{fdx}+{ahy}*{fdy}"), t("{ahy}*{fdx}-{ahx}*{fdy}")
     g = _lemma(s, g, f"({along})^2<=2*Ah^2 & ({across})^2<=2*Ah^2",
                "drive: |ah.fd|, |ah.fd_perp| <= |ah| <= sqrt(2)*Ah (Cauchy-Schwarz)",
@@ -278,18 +286,18 @@ def drive_limits(s: ProofSession, g: int, d: Design = DESIGN) -> int:
     g = _lemma(s, g, f"-2*Ah<={across} & {across}<=2*Ah",
                "drive: |ah.fd_perp| <= 2Ah", using=[f"({across})^2<=(2*Ah)^2", "Ah>0"])
     g = flatten(s, g)
-    g = _lemma(s, g, t("eps*{w}^2<=2*V^2/eps"), "drive: eps*w^2 <= 2V^2/eps",
+    g = _lemma(s, g, t("eps*{w}^2<=2*{vt}^2/eps"), f"drive: eps*w^2 <= 2{V}^2/eps",
                using=[speed, "eps>0"])
     g = _lemma(s, g, t("(eps*{w}^2+{ahx}*{fdx}+{ahy}*{fdy})^2<=FA^2"), "drive: |fa| <= FA",
-               using=[t("eps*{w}^2<=2*V^2/eps"), f"-2*Ah<={along}", f"{along}<=2*Ah",
-                      "FA*eps>=2*V^2+2*Ah*eps", "eps>0", "Ah>0"])
-    g = _lemma(s, g, t("2*eps*{fv}*{w}<=2*V^2 & -2*eps*{fv}*{w}<=2*V^2"),
-               "drive: |fv*w| <= V^2/eps (2|ab| <= a^2+b^2)", using=[speed, "eps>0"])
+               using=[t("eps*{w}^2<=2*{vt}^2/eps"), f"-2*Ah<={along}", f"{along}<=2*Ah",
+                      f"FA*eps>=2*{V}^2+2*Ah*eps", "eps>0", "Ah>0"])
+    g = _lemma(s, g, t("2*eps*{fv}*{w}<=2*{vt}^2 & -2*eps*{fv}*{w}<=2*{vt}^2"),
+               f"drive: |fv*w| <= {V}^2/eps (2|ab| <= a^2+b^2)", using=[speed, "eps>0"])
     g = flatten(s, g)
     return _lemma(s, g, t("({ahy}*{fdx}-{ahx}*{fdy}-{fv}*{w})^2<=(AW*eps)^2"),
                   "drive: |alpha| <= AW",
-                  using=[t("2*eps*{fv}*{w}<=2*V^2"), t("-2*eps*{fv}*{w}<=2*V^2"),
-                         f"-2*Ah<={across}", f"{across}<=2*Ah", "AW*eps^2>=V^2+2*Ah*eps",
+                  using=[t("2*eps*{fv}*{w}<=2*{vt}^2"), t("-2*eps*{fv}*{w}<=2*{vt}^2"),
+                         f"-2*Ah<={across}", f"{across}<=2*Ah", f"AW*eps^2>={V}^2+2*Ah*eps",
                          "eps>0", "Ah>0"])
 
 
@@ -348,8 +356,8 @@ def prove_branch(s: ProofSession, g: int, d: Design = DESIGN) -> None:
     cut1, label1, using1, init1 = d.heading
     g = differential_invariant(s, g, cut1, label1, using=using1, init_using=init1)
     g = differential_invariant(s, g, " & ".join(f"{ax.leader_lo} & {ax.leader_hi}" for ax in d.axes),
-                               f"cut 2: {d.lead_name}'s displacement lies in [-{d.vb}*t,V*t] (y) "
-                               f"and [-V*t,V*t] (x): {d.lead_why}",
+                               f"cut 2: {d.lead_name}'s displacement lies in [-{d.vb}*t,{d.vt}*t] "
+                               f"(y) and [-{d.vt}*t,{d.vt}*t] (x): {d.lead_why}",
                                using=d.lead_velocity, init_using=start)
     vel = {ax.name: f"{ax.v}={ax.W0}+({accel[ax.name]})*t" for ax in d.axes}
     pos = {ax.name: f"{ax.q}={ax.Q0}+{ax.W0}*t+({accel[ax.name]})/2*t^2" for ax in d.axes}
