@@ -29,16 +29,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from dl.chain import model2d
-from dl.chain.proof import _link_goals, focus, followers_in, keep_ante, prove_apart, tidy
 from dl.chain.model import y
+from dl.chain.proof import (
+    focus, followers_in, keep_ante, link_goals, prove_apart, run_controls, tidy,
+)
 from dl.semantics import free_vars, substitute
 from dl.syntax import Cmp, Formula, Or, Var, conj
 from dl.tactics.core import ProofSession, TacticFailed
 from dl.tactics.script import (
-    close_conjuncts, differential_invariant, differential_weaken, flatten, formula, ghost,
-    loop_invariant,
+    close_conjuncts, differential_invariant, differential_weaken, flatten, ghost, loop_invariant,
 )
-from dl.chain.proof import run_controls
 from dl.verify import load_proof_module
 
 _C = load_proof_module(Path(__file__).with_name("complete2d.py"))
@@ -88,7 +88,7 @@ def prove(s: ProofSession) -> None:
 def prove_init(s: ProofSession, g: int, n: int) -> None:
     """Every link's invariant is part of the precondition: closed by identity."""
     g = flatten(s, g)
-    for k, h in _link_goals(s, g, n, box=False):
+    for k, h in link_goals(s, g, n, box=False):
         s.relabel(h, "Init" if n == 1 else f"Init › link {k}")
         close_conjuncts(s, focus(s, h, {k - 1, k}), "Init")
 
@@ -121,7 +121,7 @@ def prove_step(s: ProofSession, g: int, n: int) -> None:
     g = keep_ante(s, g, [i for i, f in enumerate(seq.ante) if not free_vars(f) & chosen])
     g = run_controls(s, g)
     # 2. One goal per link: [ode](J1 & ... & JN) is [ode]J1 & ... & [ode]JN.
-    for k, h in _link_goals(s, g, n, box=True):
+    for k, h in link_goals(s, g, n, box=True):
         prove_link(s, h, k, n)
 
 

@@ -183,7 +183,7 @@ def prove_chain(s: ProofSession, n: int, g: int | None = None) -> None:
     prove_step(s, step, n)
 
 
-def _link_goals(s: ProofSession, g: int, n: int, box: bool) -> list[tuple[int, int]]:
+def link_goals(s: ProofSession, g: int, n: int, box: bool) -> list[tuple[int, int]]:
     """Split the invariant J — in the succedent, or under the ODE box there — into one goal per
     link: ``∧R`` (after ``[]∧`` under a box) along the balanced tree of ``model.loop_invariant``.
     Each half keeps only the facts about its robots (link k needs robots k-2, k-1, k), so every
@@ -223,7 +223,7 @@ def ode_position_and(s: ProofSession, g: int) -> int:
 
 def prove_init(s: ProofSession, g: int, n: int) -> None:
     """The initial state satisfies every link's invariant (one question per link)."""
-    for k, h in _link_goals(s, g, n, box=False):
+    for k, h in link_goals(s, g, n, box=False):
         h = focus(s, h, {k - 1, k})
         if n == 1:
             close_by_arithmetic(s, h, "Init: the initial state satisfies the loop invariant")
@@ -358,7 +358,7 @@ def prove_step(s: ProofSession, g: int, n: int) -> None:
     #    point minfd below robot k-1.
     g = run_controls(s, flatten(s, g))
     # 2. One goal per link: [ode](J1 & ... & JN) is [ode]J1 & ... & [ode]JN.
-    for k, h in _link_goals(s, g, n, box=True):
+    for k, h in link_goals(s, g, n, box=True):
         prove_link(s, h, Link(k, n))
 
 
