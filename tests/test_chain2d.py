@@ -207,6 +207,19 @@ def test_the_proof_sketch_explains_the_2d_chain(chain2):
     assert "cut 2: h1's displacement" in text.replace("\\", "")
 
 
+@pytest.mark.slow
+def test_eight_followers_are_proved(proof_module):
+    """`dl chain 8 --follower 2d` (about 30 CPU seconds: bench/chain.md): every link proved,
+    each with the same number of questions."""
+    result = verify_entry(entry(8), proof_module.prove, "chain2d")
+    assert result.status == "proved", result.message
+    assert len(result.obligations) == 225 * 8 + 8 + 2
+    per_link = {}
+    for o in result.obligations:
+        per_link[_link_of(o.label)] = per_link.get(_link_of(o.label), 0) + 1
+    assert {per_link[k] for k in range(1, 9)} == {per_link[1]}
+
+
 def test_proofs_chain_proves_a_2d_chain_written_to_models(tmp_path):
     """`dl chain N --follower 2d -o models/chain.kyx`: proofs/chain.py recognises the 2D chain
     and runs proofs/chain2d.py."""
