@@ -62,7 +62,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("n", type=int, metavar="N", help="number of followers (1 is the "
+    p.add_argument("n", type=int, metavar="N", help="number of followers (1 with the "
+                                                     "intermediate follower is the "
                                                      "intermediate model)")
     p.add_argument("--json", nargs="?", const="-", metavar="OUT",
                    help="write the JSON report to OUT (default: standard output)")
