@@ -43,6 +43,9 @@ MODELS = {
     "intermediate_turn_bound": ["environment"],
     "intermediate_turn_bound_strong": ["environment", "environment"],
     "intermediate_two_triggers": [NOT_SHOWN],            # the ODE is inside an inner loop
+    # accelerating below the velocity limit, which is in the domain: the limit is not kept
+    # all period, so the period can end before T (the time-lock issue #22 reports)
+    "complete2d_accel": [NOT_SHOWN],
     "bounding_circles": [NOT_SHOWN] * 4,                  # lemmas, no loop
 }
 
@@ -68,6 +71,15 @@ def test_chain(n):
     (r,) = [nonblocking(p, 10.0) for p in _problems(chain_text(n))]
     _check(r)
     assert _form(r) == "environment", r.detail
+
+
+def test_chain_of_differential_drive_followers_is_not_shown():
+    # a follower's heading rotates (fx' = fv*fdx): not affine, so its existence for the
+    # whole period is not shown by these rules
+    from dl.chain.model2d import chain_text as chain2d_text
+    (r,) = [nonblocking(p, 10.0) for p in _problems(chain2d_text(1))]
+    _check(r)
+    assert r.status == NOT_SHOWN and "not affine" in r.detail
 
 
 # ───────────────────────────── planted models ─────────────────────────────
