@@ -270,3 +270,17 @@ def test_hide_facts_about_hides_what_mentions_the_names():
     assert r.status == "proved", r.message
     r = _run("x > 0 & y > 0 -> x > 0", 'implyR(1); andL(-1); hideFactsAbout("x"); QE')
     assert r.status == "error"
+
+
+def test_propositional_identities_at_positions_and_sub_positions():
+    r = _run("x > 0 -> true & x > 0", "implyR(1); trueAnd(1); id")
+    assert r.status == "proved", r.message
+    r = _run("x > 0 -> [x := x + 1;](true & x > 1)", "implyR(1); trueAnd(1.1); assignb(1); QE")
+    assert r.status == "proved", r.message
+    r = _run("!(x > 0 & y > 0) -> x <= 0 | y <= 0", "implyR(1); notAnd(-1); QE")
+    assert r.status == "proved", r.message
+    r = _run("!!(x > 0) -> x > 0", "implyR(1); doubleNegation(-1); id")
+    assert r.status == "proved", r.message
+    # the identity must fit: trueAnd on x > 0 & true is refused, nothing is rewritten
+    r = _run("x > 0 -> x > 0 & true", "implyR(1); trueAnd(1); id")
+    assert r.status == "error" and "trueAnd does not apply" in r.message

@@ -66,6 +66,9 @@ def run_at_subposition(it: "Interpreter", node: Call, g: int, pos: PosArg) -> li
     path = our_path(whole, pos.sub)
     a, polarity = subformula(whole, path)
     name = node.name
+    from dl.tactics.bellerophon.tactics_kx5 import PROP_REWRITES, prop_rewrite
+    if name in PROP_REWRITES:
+        return prop_rewrite(it, name, g, p, path)
     if name in EQUIVALENCE_RULES:
         return _by_equivalence(it, g, p, path, a, EQUIVALENCE_RULES[name])
     if name == "solve" or name == "solveEnd":

@@ -1,6 +1,8 @@
 """More of KeYmaera X 5's tactics, each over our kernel: ``cohideR``/``cohideL``/``cohide``,
-``simplify``/``fullSimplify``, ``propAuto``, ``hideFactsAbout``, ``closeT``, ``dWplus``, ``ODEinv``,
-``edit``/``transform``, ``allL2R``/``allR2L``, ``useLemma`` and ``boxd``.
+``simplify``/``fullSimplify``, ``propAuto``, ``hideFactsAbout``, the propositional identities
+(``trueAnd``, ``notAnd``, ``doubleNegation``, …), ``edit``/``transform``, ``allL2R``/
+``allR2L``, ``useLemma`` and ``boxd``.  (KeYmaera X 5's names of tactics we had already —
+``closeT``, ``dWplus``, ``ODEinv``, ``chaseAt`` — are mapped in :mod:`.tactics`.)
 
 Rewriting tactics (``edit``, ``transform``, ``allL2R``) are a ``cut`` of the new formula and
 a real-arithmetic proof that it and the old one agree, from the first-order facts of the
@@ -216,6 +218,71 @@ class KX5Tactics:
         return self.at_some(node, g, lambda p: self.apply(g, "diamond", p), "RL")
 
 
+    def t_prop_rewrite(self: "Interpreter", node: Call, g: int) -> list[int]:
+        """``trueAnd``, ``implyTrue``, ``notAnd``, ``doubleNegation``, …: a propositional
+        identity A ↔ B (:data:`PROP_REWRITES`) rewrites the formula at the position, by CE
+        with ⊢ A ↔ B proved propositionally (sub-positions: :mod:`.subpositions`)."""
+        return self.at_some(node, g, lambda p: prop_rewrite(self, node.name, g, p, ()), "RL")
+
+
+def _rewrite(name: str, a):
+    from dl.syntax import And, FalseF, Imply, Not, Or, TrueF
+    t = lambda f: isinstance(f, TrueF)     # noqa: E731
+    shapes = {
+        "trueAnd": lambda: a.right if isinstance(a, And) and t(a.left) else None,
+        "andTrue": lambda: a.left if isinstance(a, And) and t(a.right) else None,
+        "trueOr": lambda: a.left if isinstance(a, Or) and t(a.left) else None,
+        "orTrue": lambda: a.right if isinstance(a, Or) and t(a.right) else None,
+        "implyTrue": lambda: a.right if isinstance(a, Imply) and t(a.right) else None,
+        "trueImply": lambda: a.right if isinstance(a, Imply) and t(a.left) else None,
+        "falseImply": lambda: TrueF() if isinstance(a, Imply) and isinstance(a.left, FalseF) else None,
+        "notAnd": lambda: Or(Not(a.arg.left), Not(a.arg.right))
+        if isinstance(a, Not) and isinstance(a.arg, And) else None,
+        "notOr": lambda: And(Not(a.arg.left), Not(a.arg.right))
+        if isinstance(a, Not) and isinstance(a.arg, Or) else None,
+        "notImply": lambda: And(a.arg.left, Not(a.arg.right))
+        if isinstance(a, Not) and isinstance(a.arg, Imply) else None,
+        "doubleNegation": lambda: a.arg.arg if isinstance(a, Not) and isinstance(a.arg, Not) else None,
+    }
+    b = shapes[name]()
+    if b is None:
+        raise TacticFailed(f"{name} does not apply to {a}")
+    return b
+
+
+#: the propositional identities run as tactics (each A ↔ B is proved, never assumed)
+PROP_REWRITES = ("trueAnd", "andTrue", "trueOr", "orTrue", "implyTrue", "trueImply",
+                 "falseImply", "notAnd", "notOr", "notImply", "doubleNegation")
+
+
+def prop_rewrite(it: "Interpreter", name: str, g: int, p: int, path: tuple) -> list[int]:
+    """Rewrite the sub-formula A at (p, path) of goal g by the identity ``name``: CE, and
+    its premise ⊢ A ↔ B by ↔R and propositional steps."""
+    from dl.kernel.congruence import subformula
+    from dl.tactics.bellerophon.subpositions import _close_prop
+    if not path:            # the whole formula: cut B, A ⊢ B (or B ⊢ A) propositionally
+        a = it.s.sequent(g).at(p)
+        b = _rewrite(name, a)
+        show, use = it.apply(g, "cut", b, labels=[f"{name}", f"{name}: agreement"])
+        check, rest = (use, show) if p > 0 else (show, use)
+        seq = it.s.sequent(check)
+        if p > 0:           # Γ, B ⊢ A, Δ: keep B ⊢ A
+            (h,) = it.apply(check, "weaken", (-(seq.ante.index(b) + 1),), (seq.succ.index(a) + 1,))
+        else:               # Γ (with A) ⊢ Δ, B: keep A ⊢ B
+            (h,) = it.apply(check, "weaken", (-(seq.ante.index(a) + 1),), (seq.succ.index(b) + 1,))
+        _close_prop(it, h)
+        seq = it.s.sequent(rest)
+        at = (seq.succ.index(a) + 1) if p > 0 else -(seq.ante.index(a) + 1)
+        return it.apply(rest, "hide", at)
+    a, _ = subformula(it.s.sequent(g).at(p), path)
+    b = _rewrite(name, a)
+    main, side = it.apply(g, "CE", p, path, b, labels=["", f"{name} as an equivalence"])
+    left, right = it.apply(side, "equivR", 1)
+    _close_prop(it, left)
+    _close_prop(it, right)
+    return [main]
+
+
 KX5_TACTICS: dict[str, tuple[str, str]] = {
     "cohideR": ("t_cohide", "R"), "cohideL": ("t_cohide", "L"), "cohide": ("t_cohide", "RL"),
     "simplify": ("t_simplify", ""), "fullSimplify": ("t_simplify", ""),
@@ -226,3 +293,4 @@ KX5_TACTICS: dict[str, tuple[str, str]] = {
     "useLemma": ("t_useLemma", ""),
     "boxd": ("t_boxd", "RL"),
 }
+KX5_TACTICS.update({name: ("t_prop_rewrite", "RL") for name in PROP_REWRITES})
