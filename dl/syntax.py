@@ -211,7 +211,7 @@ class Expr:
         return pretty(self)
 
     def _repr_latex_(self) -> str:  # Jupyter: formulas, terms and programs display as math
-        from dl.report.latex import repr_latex
+        from dl.notation import repr_latex
         return repr_latex(self)
 
 

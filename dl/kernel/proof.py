@@ -110,7 +110,7 @@ class Sequent:
         return f"{', '.join(map(str, self.ante))}  ⊢  {', '.join(map(str, self.succ))}"
 
     def _repr_latex_(self) -> str:  # Jupyter display
-        from dl.report.latex import sequent_latex
+        from dl.notation import sequent_latex
         return sequent_latex(self)
 
     def at(self, pos: int) -> Formula:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
-from dl.report.latex import (
+from dl.notation import (
     Abbreviations,
     Context,
 )
@@ -115,3 +115,17 @@ class Doc:
     abbrev: Abbreviations
 
 
+
+
+@dataclass
+class ListBlock:
+    """A list of prose items (a docstring's list)."""
+    items: list                 # list of inline lists
+    ordered: bool = False
+
+
+@dataclass
+class Names:
+    """The page's shared names and what each stands for: ``[(name, expr)]`` (dl/report/share.py);
+    a name is a Token (``φ₃``) or an ODE's ``x'=f_k``."""
+    items: list

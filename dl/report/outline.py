@@ -16,6 +16,7 @@ from dl.report.document import (
     LieBlock,
     M,
     Minor,
+    Names,
     Obl,
     Para,
     Pre,
@@ -23,7 +24,8 @@ from dl.report.document import (
     Strong,
     Table,
 )
-from dl.report.latex import (
+from dl.notation import (
+    SHARED,
     UNICODE,
     Abbreviations,
     Context,
@@ -31,6 +33,8 @@ from dl.report.latex import (
     flatten,
     render,
 )
+from dl.report.share import share
+from dl.report.tidy import tidy
 from dl.syntax import (
     ODE,
     And,
@@ -219,10 +223,23 @@ def _conclusion_view(goal, principal) -> Context:
     return Context(tuple(shown), tuple(succ))
 
 
+#: tidy's memo for the page being built (the kernel's sequents share their formula objects)
+_TIDY: dict = {}
+
+
+def _tidy(f):
+    return tidy(f, _TIDY)
+
+
+def _tidy_context(c: Context) -> Context:
+    return Context(tuple(f if isinstance(f, Token) else _tidy(f) for f in c.ante),
+                   tuple(f if isinstance(f, Token) else _tidy(f) for f in c.succ))
+
+
 def _figure(app) -> Figure:
     pr = _principal(app)
     names = PREMISE_NAMES.get(app.rule, ())
-    premises = [(_context_view(app.goal, p, pr), names[i] if i < len(names) else "")
+    premises = [(_tidy_context(_context_view(app.goal, p, pr)), names[i] if i < len(names) else "")
                 for i, p in enumerate(app.premises)]
     side = ""
     if app.rule == "ghost":
@@ -231,7 +248,7 @@ def _figure(app) -> Figure:
         side = f"{app.args[1]} fresh"
     full = [("goal", app.goal)] + [(names[i] if i < len(names) else f"premise {i + 1}", p)
                                    for i, p in enumerate(app.premises)]
-    return Figure(app.rule, premises, _conclusion_view(app.goal, pr), side, full)
+    return Figure(app.rule, premises, _tidy_context(_conclusion_view(app.goal, pr)), side, full)
 
 
 def _relative(label: str, base: str) -> str:
@@ -301,20 +318,51 @@ def _walk(root):
 
 
 def _lie_rows(app) -> list:
-    from dl.arith import sympy_bridge
     box = app.goal.at(app.args[0])
     ode, post = box.program, box.body
     rows = []
     for cmp in _comparisons(post):
         diff = Minus(cmp.left, cmp.right)
         try:
-            d = sympy_bridge.lie_derivative(diff, ode)
+            d, shown = _lie_derivative(diff, ode)
         except Exception:
             continue
-        shown = _sym_to_term(d)
         need = {">=": "≥ 0", ">": "≥ 0", "<=": "≤ 0", "<": "≤ 0", "=": "= 0", "!=": "= 0"}[cmp.op]
         rows.append((Differential(diff), shown, need, d, cmp))
     return rows
+
+
+def _lie_derivative(diff, ode):
+    """The Lie derivative of ``diff`` along ``ode`` — (value for evaluation, term to show).
+
+    Polynomials (negative powers of a variable included) go through the exact normal form of
+    :mod:`dl.arith.poly`, without importing sympy (a second of the page's time); only the rest
+    goes to sympy."""
+    from dl.arith import poly
+    try:
+        p = poly.lie_derivative(diff, ode)
+    except (poly.NotPolynomial, RecursionError):
+        from dl.arith import sympy_bridge
+        d = sympy_bridge.lie_derivative(diff, ode)
+        return d, _sym_to_term(d)
+    return p, _poly_term(p)
+
+
+def _poly_term(p):
+    """A normal form as a term a person reads: negative powers as one quotient by their
+    common denominator (``(a·T − b)/T``), not ``a − b·T⁻¹``."""
+    from dl.arith import poly
+    from dl.syntax import Divide
+    if poly.is_polynomial(p):
+        return poly.to_term(p)
+    den: dict = {}
+    for m in p:
+        for x, e in m:
+            if e < 0:
+                den[x] = max(den.get(x, 0), -e)
+    d = {tuple(sorted(den.items())): Fraction(1)}
+    num = poly.mul(p, d)
+    return Divide(poly.to_term(num), poly.to_term(d))
 
 
 def _sym_to_term(d):
@@ -440,6 +488,13 @@ def _ancestors(node):
 def _eval_sympy(d, env):
     if not env:
         return None
+    if isinstance(d, dict):             # an exact normal form (dl.arith.poly)
+        try:
+            from dl.arith import poly
+            v = poly.as_constant(poly.substitute(d, {k: poly.constant(x) for k, x in env.items()}))
+            return None if v is None else _fmt_value(v)
+        except Exception:
+            return None
     try:
         import sympy
         subs = {sympy.Symbol(k, real=True): sympy.Rational(v.numerator, v.denominator)
@@ -518,7 +573,7 @@ class _Builder:
         if node.app is not None and node.app.rule in _WEAKENING:
             end = _chain_end(node) or node
         if node.parent is not None and node.app is not None and node.app.rule in _WEAKENING:
-            facts = list(end.seq.ante)
+            facts = [_tidy(f) for f in end.seq.ante]
         if node.app is not None and node.app.rule in ("close", "close_true", "close_false"):
             self.note_rule(node.app.rule)
             return Obl(title, None, note=f"closed by {node.app.rule} (the goal is among the facts)",
@@ -529,6 +584,8 @@ class _Builder:
         if end.app is not None:
             self.note_rule(end.app.rule)
         formula = _parse(o.formula) if o is not None and o.status != "proved" else None
+        if isinstance(formula, Formula):
+            formula = _tidy(formula)
         note = ""
         if o is None and end.app is None:
             note = end.note or "left open"
@@ -580,7 +637,7 @@ class _Builder:
                 show = node.children[0]
                 t = _relative(show.label, s.label) if show.label != s.label else app.detail
                 ob = self.obl_block(show, t)
-                s.blocks.append(Lemma(app.args[0], t, ob, _figure(app)))
+                s.blocks.append(Lemma(_tidy(app.args[0]), t, ob, _figure(app)))
                 stack.append((node.children[1], s))
                 continue
             if rule in IMPORTANT:
@@ -658,6 +715,14 @@ def _schema(rule: str) -> str:
 
 
 def build_document(result, entry=None, overview: str | None = None) -> Doc:
+    _TIDY.clear()
+    try:
+        return _build_document(result, entry, overview)
+    finally:
+        _TIDY.clear()
+
+
+def _build_document(result, entry=None, overview: str | None = None) -> Doc:
     session = result.session
     problem = None
     if entry is not None:
@@ -708,8 +773,9 @@ def build_document(result, entry=None, overview: str | None = None) -> Doc:
             model.blocks.append(Para([Strong("Statement: "), M(rest)]))
     blocks.append(model)
     if overview:
+        from dl.report.rst import blocks as rst_blocks
         blocks.append(Sec("The argument (from the proof script)", "", 1,
-                          [Pre(_dedent(overview))], anchor="overview"))
+                          rst_blocks(overview), anchor="overview"))
 
     # ── the proof ──
     proof = Sec("The proof", "", 1, anchor="proof")
@@ -721,7 +787,11 @@ def build_document(result, entry=None, overview: str | None = None) -> Doc:
             "(the proof runs upwards, from the goal to the premises). ", M(Token("Γ", "n")),
             " stands for the n facts of the goal's context that the rule keeps unchanged; ",
             M(Token("Γ", "n", "c")), " for the n of them a loop or ODE rule may keep "
-            "(those mentioning no variable the program changes). New facts are written out."],
+            "(those mentioning no variable the program changes). New facts are written out. ",
+            M(Token(SHARED, "k")), " names a long formula the page shows more than once "
+            "(see Named formulas). Formulas are tidied for display only (0·x, x + 0, 1·x and "
+            "constant arithmetic written out, as a person would): the kernel proves the formulas "
+            "exactly as its rules make them, shown verbatim under full sequents."],
             "note"))
         if legend:
             proof.blocks.append(Para([Strong("Abbreviations:")]))
@@ -731,10 +801,17 @@ def build_document(result, entry=None, overview: str | None = None) -> Doc:
             proof.blocks.append(Para(["The proof stopped: " + result.message], "hint"))
         b = _Builder(result, session, root, ab)
         b.build(proof)
-        for o in unmatched or []:
-            proof.blocks.append(Obl(o.label or "arithmetic", o, [], None, _parse(o.formula)))
+        for i, o in enumerate(unmatched or []):
+            proof.blocks.append(Obl(o.label or "arithmetic", o, [], None, _parse(o.formula),
+                                    f"u{i + 1}"))
         schemas = b.schemas
     blocks.append(proof)
+    named = share(proof.blocks, ab) if session is not None else []
+    if named:
+        blocks.append(Sec("Named formulas", "", 1, [Names(named)], anchor="names"))
+    bad = _first_failure(proof)
+    if bad is not None:
+        summary += [" ", ("#" + bad.anchor, "→ the first failing step")]
 
     # ── all obligations ──
     rows = []
@@ -748,6 +825,22 @@ def build_document(result, entry=None, overview: str | None = None) -> Doc:
     from dl.report.text import shown
     title = shown(result.name)          # one line, unprintable characters escaped (a name is file text)
     return Doc(title, status, summary, blocks, schemas, ab)
+
+
+def _first_failure(sec):
+    """The first obligation of the proof (in page order) that is not proved, or None."""
+    work = [sec]
+    while work:
+        b = work.pop()
+        if isinstance(b, Sec):
+            work.extend(reversed(b.blocks))
+        elif isinstance(b, Lemma):
+            work.append(b.obl)
+        elif isinstance(b, Obl) and b.anchor and (
+                (b.o is not None and b.o.status != "proved")
+                or (b.o is None and not b.note.startswith("closed"))):
+            return b
+    return None
 
 
 def _dedent(text: str) -> str:
@@ -778,8 +871,17 @@ def _program_lines(p, depth=0) -> list:
             out += _program_lines(q, depth + 1)
         return out
     if isinstance(p, ODE):
+        # one formula per equation and per conjunct of the domain: a page can break the line
+        # between them (a single <math> cannot be broken)
+        from dl.syntax import DiffVar
         eqs = ", ".join(x for x, _ in p.equations)
-        out.append([pad, M(ODE(p.equations, p.domain), raw=True), f"   (the ODE for {eqs})"])
+        line = [pad + "{"]
+        for i, (x, rhs) in enumerate(p.equations):
+            line += ([", "] if i else []) + [M(Cmp("=", DiffVar(x), rhs), raw=True)]
+        if not isinstance(p.domain, TrueF):
+            for i, c in enumerate(flatten(p.domain, And)):
+                line += [" & " if i == 0 else " ∧ ", M(c, raw=True)]
+        out.append(line + ["}", f"   (the ODE for {eqs})"])
         return out
     out.append([pad, M(p, raw=True)])
     return out

@@ -14,8 +14,10 @@ from dl.report.document import (
     Figure,
     Lemma,
     LieBlock,
+    ListBlock,
     M,
     Minor,
+    Names,
     Obl,
     Para,
     Pre,
@@ -23,7 +25,8 @@ from dl.report.document import (
     Strong,
     Table,
 )
-from dl.report.latex import (
+from dl.notation import (
+    SHARED,
     LATEX,
     MATHML,
     UNICODE,
@@ -58,7 +61,7 @@ def _sym_text(obj, backend):
     return sympy.sstr(obj).replace("**", "^")
 
 
-def _math(obj, backend, ab) -> str:
+def _math(obj, backend, ab, define=None) -> str:
     if isinstance(obj, Context):
         parts = []
         b = backend
@@ -77,7 +80,7 @@ def _math(obj, backend, ab) -> str:
             row.append(a)
         return b.row(row)
     if isinstance(obj, (Formula, Term, Program, Token)):
-        return render(obj, backend, ab)
+        return render(obj, backend, ab, define)
     return _sym_text(obj, backend)
 
 
@@ -135,6 +138,12 @@ class _Text:
             return [ind + ("    " if b.plain else "  • ") + self.inline(it) for it in b.items]
         if isinstance(b, Pre):
             return [ind + "  " + l for l in b.text.splitlines()]
+        if isinstance(b, ListBlock):
+            return [ind + (f"  {i + 1}. " if b.ordered else "  • ") + self.inline(it)
+                    for i, it in enumerate(b.items)]
+        if isinstance(b, Names):
+            return [ind + "  " + _name_text(nm) + " = " + render(e, UNICODE, self.ab, define=e)
+                    for nm, e in b.items]
         if isinstance(b, Minor):
             return [ind + "· " + _minor_text(b.counts)]
         if isinstance(b, Figure):
@@ -248,6 +257,12 @@ class _Markdown(_Text):
             return ["- " + self.inline(it) for it in b.items] + [""]
         if isinstance(b, Pre):
             return ["```", b.text, "```", ""]
+        if isinstance(b, ListBlock):
+            return [(f"{i + 1}. " if b.ordered else "- ") + self.inline(it)
+                    for i, it in enumerate(b.items)] + [""]
+        if isinstance(b, Names):
+            return ["- `" + _name_text(nm) + " = " + render(e, UNICODE, self.ab, define=e) + "`"
+                    for nm, e in b.items] + [""]
         if isinstance(b, Minor):
             return ["*" + _minor_text(b.counts) + "*", ""]
         if isinstance(b, Figure):
@@ -325,9 +340,15 @@ details.sec>summary{cursor:pointer;font-weight:600;padding:.15em 0}
 details.sec>summary .st{font-weight:400;font-size:.85em;margin-left:.6em;padding:0 .4em;border-radius:4px}
 .st.proved{background:#dff2e5;color:#1f6b36}.st.open{background:#fbdcdc;color:#9b1c1c}
 section.top{margin-top:1.4em}section.top>h2{border-bottom:2px solid #d5dbe1;padding-bottom:.15em}
-.fig{display:inline-block;margin:.3em 0 .5em 1em;padding:.35em .8em;background:#fff;border:1px solid #e3e6ea;border-radius:6px;max-width:100%;overflow-x:auto}
-.fig .prem{display:flex;flex-wrap:wrap;gap:.4em 2.2em;justify-content:center;padding-bottom:.2em}
-.fig .prem .p{text-align:center}.fig .cap{display:block;font-size:.72em;color:#6b7480}
+.fig{display:inline-block;box-sizing:border-box;margin:.3em 0 .5em 1em;padding:.35em .8em;background:#fff;border:1px solid #e3e6ea;border-radius:6px;max-width:calc(100% - 1em);overflow-x:auto}
+.fig .prem{display:flex;flex-wrap:wrap;gap:.4em 2.2em;justify-content:safe center;padding-bottom:.2em}
+.fig .prem .p{text-align:center;min-width:0;max-width:100%}
+.w{display:inline-block;max-width:100%;overflow-x:auto;vertical-align:middle;text-indent:0;padding:.3em 0}
+.where{font-size:.8em;color:#6b7480;margin:-.2em 0 .4em 1.2em}.where a{margin-right:.5em}
+.names .nm{margin:.3em 0;padding-left:2.2em;text-indent:-2.2em}.names .nm:target{background:#fff7dd}
+nav.outline{font-size:.9em}nav.outline ul{margin:.1em 0;padding-left:1.2em}nav.outline li{list-style:none}
+nav.outline .bad>a{color:#9b1c1c;font-weight:600}
+.summary a{margin-left:.4em;font-weight:600}.fig .cap{display:block;font-size:.72em;color:#6b7480}
 .fig .bar{display:flex;align-items:center;gap:.6em}.fig .bar hr{flex:1;border:0;border-top:1.5px solid #333;margin:0}
 .fig .rn{font-size:.85em;font-variant:small-caps;color:#333}.fig .side{font-size:.75em;color:#6b7480}
 .fig .concl{text-align:center;padding-top:.2em}
@@ -348,7 +369,8 @@ pre.full{font-size:.78em;max-height:28em}
 ul.prog{list-style:none;padding-left:1em}ul.prog li{margin:.1em 0}
 table.obls{border-collapse:collapse;font-size:.88em}table.obls td,table.obls th{border-bottom:1px solid #e3e6ea;padding:.15em .6em;text-align:left}
 details.more>summary{cursor:pointer;color:#4a6da0;font-size:.85em;margin-left:1em}
-math{font-size:1.05em}mi[mathvariant="italic"]{font-style:italic}
+math{font-size:1.05em;math-style:normal}mi[mathvariant="italic"]{font-style:italic}
+:target{scroll-margin-top:.5em}.obl:target{outline:3px solid #e5b100}
 .rules pre{font-size:.8em}
 """
 
@@ -374,21 +396,58 @@ def scoped_css(css: str, scope: str) -> str:
 
 class _Html:
     name = "html"
+    #: a formula longer than this (characters of its Unicode text) gets its own scroll box
+    WIDE = 90
+    #: a page with more figures than this opens only its top sections and failing steps
+    COLLAPSE_AFTER = 40
 
     def __init__(self, doc: Doc):
         self.doc, self.ab = doc, doc.abbrev
+        self._width: dict = {}
+        self._mathml: dict = {}
+        self.collapse = _count_figures(doc.blocks) > self.COLLAPSE_AFTER
+        self.shown = True           # inside sections the page opens (full sequents only there)
+        self.anchors = {}
+        for nm, e in getattr(self.ab, "shared", []):
+            key = nm if isinstance(nm, str) else nm
+            self.anchors[key] = (_name_anchor(nm), render(e, UNICODE, self.ab, define=e))
 
-    def m(self, obj, raw=False) -> str:
+    def _chars(self, obj, ab, define=None) -> int:
+        key = (id(obj), id(ab), define is not None)
+        hit = self._width.get(key)
+        if hit is None or hit[0] is not obj:
+            hit = (obj, len(render(obj, UNICODE, ab, define)))
+            self._width[key] = hit
+        return hit[1]
+
+    def m(self, obj, raw=False, define=None) -> str:
         ab = NOAB if raw else self.ab
-        if isinstance(obj, Formula) and isinstance(obj, And) and len(render(obj, UNICODE, ab)) > 70:
-            # long conjunctions: one <math> per conjunct, so the browser can wrap between them
-            parts = [self.m(c, raw) for c in flatten(obj, And)]
-            return ' <span class="and">∧</span> '.join(parts)
         if isinstance(obj, Context):
             items = [self.m(f) for f in obj.ante]
             succ = [self.m(f) for f in obj.succ]
             return ", ".join(items) + ' <span class="vd">&#8194;⊢&#8194;</span> ' + ", ".join(succ)
-        return "<math>" + _math(obj, MATHML, ab) + "</math>"
+        if isinstance(obj, Formula) and isinstance(obj, And) and \
+                (define is obj or ab.name_of(obj) is None) and self._chars(obj, ab, define) > 70:
+            # long conjunctions: one <math> per conjunct, so the browser can wrap between them
+            parts = [self.m(c, raw) for c in flatten(obj, And, ab.name_of)]
+            return ' <span class="and">∧</span> '.join(parts)
+        key = (id(obj), raw, define is not None)
+        hit = self._mathml.get(key)
+        outer = self.ab.used
+        if hit is None or hit[0] is not obj:
+            self.ab.used = set()            # the shared names this formula uses
+            try:
+                out = "<math>" + _math(obj, MATHML, ab, define) + "</math>"
+                if isinstance(obj, (Formula, Term, Program)) and \
+                        self._chars(obj, ab, define) > self.WIDE:
+                    out = f'<span class="w">{out}</span>'       # too long to break: it scrolls
+                hit = (obj, out, self.ab.used)
+            finally:
+                self.ab.used = outer
+            self._mathml[key] = hit
+        if outer is not None:
+            outer |= hit[2]
+        return hit[1]
 
     def inline(self, parts) -> str:
         out = []
@@ -405,13 +464,28 @@ class _Html:
                 out.append(f'<a href="{_html.escape(p[0])}">{_html.escape(p[1])}</a>')
         return "".join(out)
 
+    def outline(self, blocks, depth=0) -> str:
+        items = []
+        for b in blocks:
+            if not isinstance(b, Sec):
+                continue
+            sub = self.outline(b.blocks, depth + 1)
+            cls = ' class="bad"' if b.level > 1 and b.status not in ("", "proved") else ""
+            mark = "" if b.level == 1 else (" ✓" if b.status == "proved" else " ✗")
+            items.append(f'<li{cls}><a href="#{b.anchor}">{_html.escape(b.title)}</a>{mark}{sub}</li>')
+        if not items:
+            return ""
+        return "<ul>" + "".join(items) + "</ul>"
+
     def body(self) -> str:
         d = self.doc
         out = [f"<h1>{_html.escape(d.title)}</h1>",
                f'<div class="summary {d.status}">{self.inline(d.summary)}</div>']
-        toc = [f'<a href="#{b.anchor}">{_html.escape(b.title)}</a>' for b in d.blocks
-               if isinstance(b, Sec)] + (['<a href="#rules">Rules used</a>'] if d.schemas else [])
-        out.append('<nav class="toc">Contents: ' + " · ".join(toc) + "</nav>")
+        toc = self.outline(d.blocks)
+        if d.schemas:
+            toc = toc[:-5] + '<li><a href="#rules">Rules used</a></li></ul>'
+        out.append('<details class="outline" open><summary>Outline (every step)</summary>'
+                   f'<nav class="outline">{toc}</nav></details>')
         for b in d.blocks:
             out.append(self.block(b))
         if d.schemas:
@@ -424,24 +498,43 @@ class _Html:
 
     def render(self) -> str:
         return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+                '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
                 f"<title>{_html.escape(self.doc.title)} — dl explain</title>\n"
                 f"<style>{CSS}</style>\n</head>\n<body>\n{self.body()}\n</body>\n</html>\n")
 
     def block(self, b) -> str:
         if isinstance(b, Sec):
-            inner = "\n".join(self.block(c) for c in b.blocks)
+            # a big proof opens its top steps and every failing one; the rest is one click away
+            # (and costs the browser nothing to lay out while closed)
+            is_open = not self.collapse or b.level <= 2 or b.status != "proved"
+            saved, self.shown = self.shown, self.shown and is_open
+            try:
+                inner = "\n".join(self.block(c) for c in b.blocks)
+            finally:
+                self.shown = saved
             if b.level == 1:
                 return (f'<section class="top" id="{b.anchor}"><h2>{_html.escape(b.title)}</h2>\n'
                         f"{inner}\n</section>")
             st = f'<span class="st {b.status}">{b.status}</span>'
-            return (f'<details class="sec {b.status}" open id="{b.anchor}"><summary>'
-                    f"{_html.escape(b.title)}{st}</summary>\n{inner}\n</details>")
+            return (f'<details class="sec {b.status}"{" open" if is_open else ""} id="{b.anchor}">'
+                    f"<summary>{_html.escape(b.title)}{st}</summary>\n{inner}\n</details>")
         if isinstance(b, Para):
             cls = {"hint": "hint", "note": "note", "lead": "lead"}.get(b.kind, "")
             return f'<p class="{cls}">{self.inline(b.parts)}</p>' if cls else f"<p>{self.inline(b.parts)}</p>"
         if isinstance(b, Bullets):
             items = "".join(f"<li>{self.inline(it)}</li>" for it in b.items)
             return f'<ul class="prog">{items}</ul>'
+        if isinstance(b, ListBlock):
+            tag = "ol" if b.ordered else "ul"
+            return f"<{tag}>" + "".join(f"<li>{self.inline(it)}</li>" for it in b.items) + f"</{tag}>"
+        if isinstance(b, Names):
+            rows = []
+            for nm, e in b.items:
+                rows.append(f'<div class="nm" id="{_name_anchor(nm)}">{self.m(_name_token(nm))} = '
+                            f"{self.m(e, define=e)}</div>")
+            return ('<p>Each name stands for exactly one formula (or ODE) that the proof shows '
+                    'more than once; a figure links to the names it uses.</p>'
+                    f'<div class="names">{"".join(rows)}</div>')
         if isinstance(b, Pre):
             return f"<pre>{_html.escape(b.text)}</pre>"
         if isinstance(b, Minor):
@@ -470,17 +563,33 @@ class _Html:
         return ""
 
     def figure(self, f: Figure) -> str:
-        prem = "".join(f'<div class="p">{self.m(c)}'
-                       + (f'<span class="cap">{_html.escape(cap)}</span>' if cap else "") + "</div>"
-                       for c, cap in f.premises)
+        saved, self.ab.used = self.ab.used, set()
+        try:
+            prem = "".join(f'<div class="p">{self.m(c)}'
+                           + (f'<span class="cap">{_html.escape(cap)}</span>' if cap else "") + "</div>"
+                           for c, cap in f.premises)
+            concl = self.m(f.conclusion)
+            full = ""
+            if f.full and self.shown:
+                full = ('<details class="more"><summary>full sequents (as the kernel has them)'
+                        '</summary><pre class="full">'
+                        + _html.escape("\n".join(_full_lines(f.full, self.ab))) + "</pre></details>")
+            used = self.ab.used
+        finally:
+            self.ab.used = saved
         side = f'<span class="side">{_html.escape(f.side)}</span>' if f.side else ""
-        full = ""
-        if f.full:
-            full = ('<details class="more"><summary>full sequents</summary><pre class="full">'
-                    + _html.escape("\n".join(_full_lines(f.full, self.ab))) + "</pre></details>")
+        where = ""
+        if used:
+            links = []
+            for nm in sorted(used, key=_name_order):
+                anchor, text = self.anchors.get(nm, (_name_anchor(nm), ""))
+                title = text if len(text) <= 120 else text[:120] + " …"
+                links.append(f'<a href="#{anchor}" title="{_html.escape(title)}">'
+                             f"{_html.escape(_name_text(nm))}</a>")
+            where = '<div class="where">names: ' + "".join(links) + "</div>"
         return (f'<div class="figwrap"><div class="fig"><div class="prem">{prem}</div>'
                 f'<div class="bar"><hr><span class="rn">{_html.escape(f.rule)}</span>{side}</div>'
-                f'<div class="concl">{self.m(f.conclusion)}</div></div>{full}</div>')
+                f'<div class="concl">{concl}</div></div>{where}{full}</div>')
 
     def obl(self, b: Obl, inline=False) -> str:
         o = b.o
@@ -510,6 +619,35 @@ class _Html:
             if b.hint:
                 parts.append(f'<div class="hint"><strong>Hint:</strong> {self.inline(b.hint)}</div>')
         return f'<div class="obl{" bad" if bad else ""}" id="{b.anchor}">{"".join(parts)}</div>'
+
+
+def _count_figures(blocks) -> int:
+    n = 0
+    for b in blocks:
+        if isinstance(b, Sec):
+            n += _count_figures(b.blocks)
+        elif isinstance(b, (Figure, Lemma)):
+            n += 1
+    return n
+
+
+def _name_token(nm):
+    """A shared name as something to print: a Token (φ₃) or an ODE's ``x′ = f₃``."""
+    if isinstance(nm, Token):
+        return nm
+    return Token("x′=f", nm.rpartition("_")[2])
+
+
+def _name_text(nm) -> str:
+    return render(_name_token(nm), UNICODE)
+
+
+def _name_anchor(nm) -> str:
+    return f"n-{nm.sub}" if isinstance(nm, Token) else f"n-f{nm.rpartition('_')[2]}"
+
+
+def _name_order(nm):
+    return (isinstance(nm, str), int((nm.sub if isinstance(nm, Token) else nm.rpartition("_")[2]) or 0))
 
 
 def _var(name):
@@ -582,6 +720,14 @@ class _Tex:
                 + "\n\\end{itemize}\n"
         if isinstance(b, Pre):
             return "\\begin{alltt}\\small\n" + tex_escape(b.text) + "\n\\end{alltt}\n"
+        if isinstance(b, ListBlock):
+            env = "enumerate" if b.ordered else "itemize"
+            return (f"\\begin{{{env}}}\n" + "\n".join(r"\item " + self.inline(it) for it in b.items)
+                    + f"\n\\end{{{env}}}\n")
+        if isinstance(b, Names):
+            return "\\begin{itemize}\n" + "\n".join(
+                r"\item $" + render(_name_token(nm), LATEX)
+                + " = " + render(e, LATEX, self.ab, define=e) + "$" for nm, e in b.items) + "\n\\end{itemize}\n"
         if isinstance(b, Minor):
             return r"{\small\itshape " + tex_escape(_minor_text(b.counts)) + "}\n"
         if isinstance(b, Figure):
