@@ -13,3 +13,9 @@ Layers, in the order data flows through them:
     dl.report     text / JSON renderings of results
 """
 __version__ = "0.1.0"
+
+import sys as _sys
+
+if "IPython" in _sys.modules:      # a notebook or IPython: results display as their proof page
+    from dl.report import display as _display    # (registers by name; imports nothing of dl)
+    _display.register()

@@ -45,6 +45,11 @@ class Abbreviations:
     shared: list = field(default_factory=list)
     #: while not None, every shared name a rendering writes is added here (a figure's legend)
     used: set | None = None
+    #: the model's own definitions, folded back into their names (dl/report/fold.py)
+    folder: object = None
+
+    def fold(self, e):
+        return self.folder.fold(e) if self.folder else None
 
     def name_of(self, e):
         # by identity first: a page asks about the same (shared) sub-formula objects over and
@@ -211,6 +216,18 @@ class _Latex(_Unicode):
         return r"\text{" + tex_escape(s) + "}"
 
 
+class _Row(str):
+    """A MathML row written without its ``<mrow>``: a row inside a row (or directly in
+    ``<math>``) needs none; only a row that is one argument of ``msup``/``mfrac``/``msub`` is
+    wrapped (:func:`_arg`).  Pages repeat formulas by the thousand: the wrappers were a tenth
+    of their bytes."""
+    __slots__ = ()
+
+
+def _arg(x: str) -> str:
+    return f"<mrow>{x}</mrow>" if isinstance(x, _Row) else x
+
+
 class _MathML(_Unicode):
     OPS = dict(_Unicode.OPS)
 
@@ -218,8 +235,9 @@ class _MathML(_Unicode):
         base, _, idx = name.partition("_")
         if idx.isdigit():
             return f"<msub><mi>{html.escape(base)}</mi><mn>{idx}</mn></msub>"
+        # a multi-letter <mi> is upright in MathML; class v: italic, as the paper prints names
         return f"<mi>{html.escape(name)}</mi>" if len(name) == 1 else \
-            f'<mi mathvariant="italic">{html.escape(name)}</mi>'
+            f'<mi class="v">{html.escape(name)}</mi>'
 
     def num(self, v: Fraction) -> str:
         if v < 0:
@@ -234,32 +252,31 @@ class _MathML(_Unicode):
             return '<mo lspace="0.8em" rspace="0.8em">⊢</mo>'
         if key == "amp":        # the ODE's "&": as much room as a binary connective
             return '<mo lspace="0.5em" rspace="0.5em">&amp;</mo>'
-        if key in (",", ";"):
-            return f'<mo separator="true">{html.escape(s)}</mo>'
         if key in ("not", "forall", "exists", "neg", "?"):
             return f'<mo form="prefix" lspace="0" rspace="0.1em">{html.escape(s)}</mo>'
         return f"<mo>{html.escape(s)}</mo>"
 
     def row(self, parts) -> str:
-        return "<mrow>" + "".join(parts) + "</mrow>"
+        return parts[0] if len(parts) == 1 else _Row("".join(parts))
 
     def paren(self, x: str, l="(", r=")") -> str:
-        return f'<mrow><mo stretchy="false">{html.escape(l)}</mo>{x}<mo stretchy="false">{html.escape(r)}</mo></mrow>'
+        return f'<mrow><mo>{html.escape(l)}</mo>{x}<mo>{html.escape(r)}</mo></mrow>'
 
     def sup(self, base: str, exp: str, exp_is_digits: bool = False) -> str:
         if exp_is_digits:
             exp = f"<mn>{exp}</mn>"
-        return f"<msup>{base}{exp}</msup>"
+        return f"<msup>{_arg(base)}{_arg(exp)}</msup>"
 
     def frac(self, a, b, a_atomic, b_atomic) -> str:
-        return f"<mfrac>{a}{b}</mfrac>"
+        return f"<mfrac>{_arg(a)}{_arg(b)}</mfrac>"
 
     def kw(self, s: str) -> str:
         return f"<mi mathvariant=\"normal\">{html.escape(s)}</mi>"
 
     def token(self, t: Token) -> str:
-        base = f'<mi mathvariant="{"normal" if t.name in _GREEK or len(t.name) > 1 else "italic"}">' \
-               f'{html.escape(t.name)}</mi>'
+        upright = t.name in _GREEK or len(t.name) > 1
+        base = (f'<mi mathvariant="normal">{html.escape(t.name)}</mi>' if upright
+                else f"<mi>{html.escape(t.name)}</mi>")
         if t.sup and t.sub:
             return f"<msubsup>{base}<mn>{html.escape(t.sub)}</mn><mi>{html.escape(t.sup)}</mi></msubsup>"
         if t.sub:
@@ -272,7 +289,7 @@ class _MathML(_Unicode):
         return '<mspace width="0.2em"/>'
 
     def prime(self, x: str) -> str:
-        return f"<msup>{x}<mo>′</mo></msup>"
+        return f"<msup>{_arg(x)}<mo>′</mo></msup>"
 
     def text(self, s: str) -> str:
         return f"<mtext>{html.escape(s)}</mtext>"
@@ -327,6 +344,10 @@ class _Printer:
     # terms → (text, precedence)
     def term(self, t: Term):
         b = self.b
+        if self.ab.folder and t is not self.define and not isinstance(t, (Var, Number)):
+            folded = self.ab.fold(t)
+            if folded is not None:
+                t = folded
         match t:
             case Number(value=v):
                 return b.num(v), (_T_ATOM if v >= 0 else _T_NEG)
@@ -389,6 +410,9 @@ class _Printer:
         name = None if f is self.define else self.ab.name_of(f)
         if name is not None:
             return b.token(name if isinstance(name, Token) else Token(name)), _F_ATOM
+        folded = None if f is self.define else self.ab.fold(f)
+        if folded is not None:
+            return self.formula(folded)
         match f:
             case TrueF():
                 return b.kw("true"), _F_ATOM
@@ -427,7 +451,8 @@ class _Printer:
         raise TypeError(f"not a formula: {f!r}")
 
     def _named(self, e) -> bool:
-        return self.ab.name_of(e) is not None
+        return e is not self.define and (self.ab.name_of(e) is not None
+                                         or self.ab.fold(e) is not None)
 
     def _fsub(self, f, min_prec):
         s, p = self.formula(f)
@@ -439,6 +464,9 @@ class _Printer:
         name = None if a is self.define else self.ab.name_of(a)
         if name is not None:
             return b.token(name if isinstance(name, Token) else Token(name)), _P_ATOM
+        folded = None if a is self.define else self.ab.fold(a)
+        if folded is not None:
+            return self.program(folded)
         match a:
             case Assign(name=x, term=e):
                 return b.row([b.ident(x), b.op(":="), self.term(e)[0]]), _P_ATOM

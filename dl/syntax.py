@@ -214,6 +214,11 @@ class Expr:
         from dl.notation import repr_latex
         return repr_latex(self)
 
+    def _repr_pretty_(self, p, cycle: bool) -> None:
+        # what IPython and Jupyter's text/plain show: the .kyx text, not the constructor tree
+        # (``repr`` stays structural: it is what a test's failure message needs)
+        p.text(str(self))
+
 
 class Term(Expr):
     __slots__ = ()

@@ -64,6 +64,7 @@ window.addEventListener("load", () => {
     for (const c of e.children) {
       if (c.tagName === "SCRIPT" || c.tagName === "STYLE") continue;
       out.elements++;
+      if (c.tagName === "math") out.shown_math = (out.shown_math || 0) + 1;
       const r = c.getBoundingClientRect();
       if (r.width || r.height) {
         const s = scrollerOf(c);

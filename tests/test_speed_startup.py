@@ -41,7 +41,7 @@ print(json.dumps({"code": code, "out": out.getvalue(), "modules": modules}))
 NOT_FOR_VERIFY = [
     "sympy", "mpmath", "numpy", "matplotlib",
     "dl.report.explain", "dl.report.explain_command", "dl.report.outline", "dl.report.render",
-    "dl.report.latex", "dl.report.document",
+    "dl.report.latex", "dl.report.document", "dl.notation", "dl.report.display",
     "dl.tactics.bellerophon", "dl.tactics.script",
     "dl.sim", "dl.chain.proof", "dl.chain.model", "dl.export", "dl.parse.writer",
     "dl.arith.cache", "dl.arith.poly",

@@ -8,10 +8,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# Jupyter display hooks (``_repr_html_``, ``_repr_latex_``): they render an object that already
-# exists and decide nothing — (importer, imported module)
-ALLOWED = {("dl.pipeline.results", "dl.report.explain"), ("dl.kernel.proof", "dl.report.latex"),
-           ("dl.syntax", "dl.report.latex")}
+# no exceptions: the Jupyter display hooks are registered from the report layer
+# (dl/report/display.py) and the mathematical printers live beside dl.printer (dl/notation.py)
+ALLOWED: set = set()
 
 
 def _modules() -> dict[str, Path]:
@@ -45,7 +44,7 @@ def _graph() -> dict[str, set[str]]:
     which each xdist worker would otherwise pay at collection)."""
     return {name: _imports(path) for name, path in MODULES.items()}
 
-BELOW_THE_PIPELINE = ("dl.syntax", "dl.semantics", "dl.printer", "dl.kernel", "dl.parse",
+BELOW_THE_PIPELINE = ("dl.syntax", "dl.semantics", "dl.printer", "dl.notation", "dl.kernel", "dl.parse",
                       "dl.arith", "dl.tactics")
 PIPELINE_AND_ABOVE = ("dl.pipeline", "dl.verify", "dl.gate", "dl.report", "dl.export",
                       "dl.sim.command", "dl.cli", "cli")

@@ -113,6 +113,9 @@ class Sequent:
         from dl.notation import sequent_latex
         return sequent_latex(self)
 
+    def _repr_pretty_(self, p, cycle: bool) -> None:   # IPython's text/plain: readable text
+        p.text(str(self))
+
     def at(self, pos: int) -> Formula:
         if pos > 0 and pos <= len(self.succ):
             return self.succ[pos - 1]

@@ -41,10 +41,6 @@ class EntryResult:
         self.index = index
         self.problem = problem
 
-    def _repr_html_(self) -> str:  # Jupyter display
-        from dl.report.explain import result_html
-        return result_html(self)
-
     @property
     def z3_seconds(self) -> float:
         return sum(o.seconds for o in self.obligations)

@@ -21,6 +21,7 @@ class M:
     ``raw``: print without abbreviations (for the definitions of the abbreviations)."""
     obj: object
     raw: bool = False
+    define: bool = False        # the body of a definition: not folded into its own name
 
 
 @dataclass

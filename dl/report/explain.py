@@ -17,7 +17,7 @@ ODE, ...).  Each section lists, in proof order,
 Public API::
 
     explain(result, entry=None, fmt="text", overview=None) -> str    fmt: text | md | html | tex
-    result_html(result) -> str        an HTML fragment (for ``EntryResult._repr_html_``)
+    result_html(result) -> str        an HTML fragment (Jupyter: dl/report/display.py)
 
 The work is split by what it does: :mod:`dl.report.document` (what a proof sketch is made of),
 :mod:`dl.report.outline` (building it from the recorded proof), :mod:`dl.report.render` (text,
@@ -43,7 +43,7 @@ def explain(result, entry=None, fmt: str = "text", overview: str | None = None) 
 
 
 def result_html(result, entry=None) -> str:
-    """An HTML fragment (style included) for Jupyter: ``EntryResult._repr_html_``."""
+    """An HTML fragment (style included) for Jupyter (registered by :mod:`dl.report.display`)."""
     doc = build_document(result, entry)
     r = _Html(doc)
     # the style is scoped to the fragment's own <div>: a notebook page keeps its look

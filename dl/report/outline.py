@@ -33,6 +33,7 @@ from dl.notation import (
     flatten,
     render,
 )
+from dl.report.fold import Folder
 from dl.report.share import share
 from dl.report.tidy import tidy
 from dl.syntax import (
@@ -746,6 +747,10 @@ def _build_document(result, entry=None, overview: str | None = None) -> Doc:
         root, unmatched = _build_tree(session)
         if problem is not None:
             ab, legend = _abbreviations(problem, root)
+    definitions = []
+    if entry is not None:
+        definitions = [*getattr(entry, "shared", ()), *entry.definitions]
+        ab.folder = Folder(definitions)
 
     # ── the model ──
     model = Sec("The model", "", 1, anchor="model")
@@ -753,9 +758,14 @@ def _build_document(result, entry=None, overview: str | None = None) -> Doc:
         desc = entry.get_meta("Description")
         if desc:
             model.blocks.append(Para([desc], "lead"))
-        defs = [d.name for d in entry.definitions]
-        if defs:
-            model.blocks.append(Para([Strong("Constants: "), ", ".join(defs)]))
+        consts = [d.name for d in definitions if d.body is None]
+        if consts:
+            model.blocks.append(Para([Strong("Constants: "), ", ".join(consts)]))
+        defined = [d for d in definitions if d.body is not None]
+        if defined:
+            model.blocks.append(Para([Strong("Definitions"), " (the page writes their names "
+                                      "where the expanded model has their bodies):"]))
+            model.blocks.append(Bullets([_definition_line(d) for d in defined]))
         if entry.program_variables:
             model.blocks.append(Para([Strong("State variables: "),
                                       ", ".join(entry.program_variables)]))
@@ -763,12 +773,14 @@ def _build_document(result, entry=None, overview: str | None = None) -> Doc:
         pre, rest = (problem.left, problem.right) if isinstance(problem, Imply) else (None, problem)
         if pre is not None:
             model.blocks.append(Para([Strong("Assumptions"), " (the initial condition):"]))
-            model.blocks.append(Bullets([[M(c)] for c in flatten(pre, And)]))
+            model.blocks.append(Bullets([[M(c)] for c in flatten(pre, And, _folds(ab))]))
         if isinstance(rest, Box):
             model.blocks.append(Para([Strong("The hybrid program"), ":"]))
             model.blocks.append(Bullets(_program_lines(rest.program), plain=True))
             model.blocks.append(Para([Strong("Safety"), " (after every run): "]))
-            model.blocks.append(Bullets([[M(c)] for c in flatten(rest.body, And)]))
+            post = [rest.body] if ab.fold(rest.body) is not None else \
+                flatten(rest.body, And, _folds(ab))
+            model.blocks.append(Bullets([[M(c)] for c in post]))
         else:
             model.blocks.append(Para([Strong("Statement: "), M(rest)]))
     blocks.append(model)
@@ -825,6 +837,21 @@ def _build_document(result, entry=None, overview: str | None = None) -> Doc:
     from dl.report.text import shown
     title = shown(result.name)          # one line, unprintable characters escaped (a name is file text)
     return Doc(title, status, summary, blocks, schemas, ab)
+
+
+def _folds(ab):
+    """For flatten: keep a conjunction whole where it is a definition's body."""
+    return lambda g: ab.fold(g) is not None
+
+
+def _definition_line(d) -> list:
+    from dl.syntax import Apply, Formula, PredApply, ProgramSymbol, Var
+    args = tuple(Var(p) for p in d.params)
+    if isinstance(d.body, Formula):
+        return [M(PredApply(d.name, args), raw=True), " ↔ ", M(d.body, raw=True, define=True)]
+    if isinstance(d.body, Program):
+        return [M(ProgramSymbol(d.name), raw=True), " ::= ", M(d.body, raw=True, define=True)]
+    return [M(Apply(d.name, args), raw=True), " = ", M(d.body, raw=True, define=True)]
 
 
 def _first_failure(sec):

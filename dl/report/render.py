@@ -95,6 +95,8 @@ class _Text:
 
     def __init__(self, doc: Doc):
         self.doc, self.ab = doc, doc.abbrev
+        # "raw": without the page's own names (J, Q, φₖ), still with the model's definitions
+        self.raw_ab = Abbreviations(folder=self.ab.folder)
 
     def inline(self, parts) -> str:
         out = []
@@ -102,7 +104,8 @@ class _Text:
             if isinstance(p, str):
                 out.append(p)
             elif isinstance(p, M):
-                out.append(_math(p.obj, UNICODE, NOAB if p.raw else self.ab))
+                out.append(_math(p.obj, UNICODE, self.raw_ab if p.raw else self.ab,
+                                 p.obj if p.define else None))
             elif isinstance(p, Strong):
                 out.append(p.text)
             elif isinstance(p, Code):
@@ -219,7 +222,8 @@ class _Markdown(_Text):
             if isinstance(p, str):
                 out.append(_md_escape(p))
             elif isinstance(p, M):
-                out.append("`" + _math(p.obj, UNICODE, NOAB if p.raw else self.ab) + "`")
+                out.append("`" + _math(p.obj, UNICODE, self.raw_ab if p.raw else self.ab,
+                                       p.obj if p.define else None) + "`")
             elif isinstance(p, Strong):
                 t = p.text.strip()
                 out.append(f"**{_md_escape(t)}**" + (" " if p.text.endswith(" ") else ""))
@@ -369,7 +373,7 @@ pre.full{font-size:.78em;max-height:28em}
 ul.prog{list-style:none;padding-left:1em}ul.prog li{margin:.1em 0}
 table.obls{border-collapse:collapse;font-size:.88em}table.obls td,table.obls th{border-bottom:1px solid #e3e6ea;padding:.15em .6em;text-align:left}
 details.more>summary{cursor:pointer;color:#4a6da0;font-size:.85em;margin-left:1em}
-math{font-size:1.05em;math-style:normal}mi[mathvariant="italic"]{font-style:italic}
+math{font-size:1.05em;math-style:normal}mi.v{font-style:italic}
 :target{scroll-margin-top:.5em}.obl:target{outline:3px solid #e5b100}
 .rules pre{font-size:.8em}
 """
@@ -403,6 +407,8 @@ class _Html:
 
     def __init__(self, doc: Doc):
         self.doc, self.ab = doc, doc.abbrev
+        # "raw": without the page's own names (J, Q, φₖ), still with the model's definitions
+        self.raw_ab = Abbreviations(folder=self.ab.folder)
         self._width: dict = {}
         self._mathml: dict = {}
         self.collapse = _count_figures(doc.blocks) > self.COLLAPSE_AFTER
@@ -421,15 +427,17 @@ class _Html:
         return hit[1]
 
     def m(self, obj, raw=False, define=None) -> str:
-        ab = NOAB if raw else self.ab
+        ab = self.raw_ab if raw else self.ab
         if isinstance(obj, Context):
             items = [self.m(f) for f in obj.ante]
             succ = [self.m(f) for f in obj.succ]
             return ", ".join(items) + ' <span class="vd">&#8194;⊢&#8194;</span> ' + ", ".join(succ)
-        if isinstance(obj, Formula) and isinstance(obj, And) and \
-                (define is obj or ab.name_of(obj) is None) and self._chars(obj, ab, define) > 70:
+        if isinstance(obj, Formula) and isinstance(obj, And) and (define is obj or (
+                ab.name_of(obj) is None and ab.fold(obj) is None)) and \
+                self._chars(obj, ab, define) > 70:
             # long conjunctions: one <math> per conjunct, so the browser can wrap between them
-            parts = [self.m(c, raw) for c in flatten(obj, And, ab.name_of)]
+            parts = [self.m(c, raw) for c in
+                     flatten(obj, And, lambda g: ab.name_of(g) is not None or ab.fold(g) is not None)]
             return ' <span class="and">∧</span> '.join(parts)
         key = (id(obj), raw, define is not None)
         hit = self._mathml.get(key)
@@ -455,7 +463,7 @@ class _Html:
             if isinstance(p, str):
                 out.append(_html.escape(p))
             elif isinstance(p, M):
-                out.append(self.m(p.obj, p.raw))
+                out.append(self.m(p.obj, p.raw, p.obj if p.define else None))
             elif isinstance(p, Strong):
                 out.append(f"<strong>{_html.escape(p.text)}</strong>")
             elif isinstance(p, Code):
@@ -663,9 +671,11 @@ class _Tex:
 
     def __init__(self, doc: Doc):
         self.doc, self.ab = doc, doc.abbrev
+        # "raw": without the page's own names (J, Q, φₖ), still with the model's definitions
+        self.raw_ab = Abbreviations(folder=self.ab.folder)
 
-    def m(self, obj, raw=False) -> str:
-        return "$" + _math(obj, LATEX, NOAB if raw else self.ab) + "$"
+    def m(self, obj, raw=False, define=None) -> str:
+        return "$" + _math(obj, LATEX, self.raw_ab if raw else self.ab, define) + "$"
 
     def inline(self, parts) -> str:
         out = []
@@ -673,7 +683,7 @@ class _Tex:
             if isinstance(p, str):
                 out.append(tex_escape(p))
             elif isinstance(p, M):
-                out.append(self.m(p.obj, p.raw))
+                out.append(self.m(p.obj, p.raw, p.obj if p.define else None))
             elif isinstance(p, Strong):
                 out.append(r"\textbf{" + tex_escape(p.text) + "}")
             elif isinstance(p, Code):
