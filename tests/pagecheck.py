@@ -76,6 +76,11 @@ window.addEventListener("load", () => {
             say("clipped on the right", c, Math.round(r.right - sr.right) + "px");
         } else if (r.left < -1 || r.right > vw + 1) {
           say("wider than the viewport", c, Math.round(r.right - vw) + "px");
+        } else if (c.clientWidth > 0 && c.scrollWidth > c.clientWidth + 1
+                   && getComputedStyle(c).overflowX === "visible"
+                   && r.left + c.scrollWidth > vw + 1) {
+          // its text runs out of it (an unbreakable line) and out of the page
+          say("wider than the viewport", c, Math.round(r.left + c.scrollWidth - vw) + "px");
         }
         if ((c.classList.contains("w") || c.classList.contains("fig"))
             && c.scrollHeight > c.clientHeight + 2)

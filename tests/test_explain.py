@@ -3,10 +3,7 @@ from __future__ import annotations
 
 import argparse
 import re
-import shutil
-import subprocess
 from html.parser import HTMLParser
-from pathlib import Path
 
 import pytest
 
@@ -201,18 +198,4 @@ def test_jupyter_reprs(intermediate):
     assert frag.startswith('<div class="dl-explain">') and "cut 3" in frag
 
 
-@_INTERMEDIATE
-def test_browser_screenshot(intermediate, tmp_path):
-    chromium = Path("/usr/bin/chromium")
-    if not chromium.exists():
-        pytest.skip("chromium not installed: apt-get install chromium")
-    result, entry, module = intermediate
-    page = tmp_path / "intermediate.html"
-    page.write_text(explain(result, entry, "html", overview=module.__doc__), encoding="utf-8")
-    png = tmp_path / "shot.png"
-    subprocess.run([str(chromium), "--headless", "--no-sandbox", "--disable-gpu",
-                    "--disable-background-networking", "--disable-component-update",
-                    "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
-                    f"--screenshot={png}", "--window-size=1200,2400", page.as_uri()],
-                   capture_output=True, timeout=120)
-    assert png.exists() and png.stat().st_size > 10_000
+# the pages in a real browser: tests/test_explain_browser.py
