@@ -438,9 +438,17 @@ def _hint(node: PNode, o) -> list:
             val = _eval_sympy(d, env)
             out.append(word + (f" (at the counterexample it is {val})" if val is not None else "")
                        + "; ")
-        out.append("strengthen it with a differential cut that makes the derivative's sign "
-                   "provable, or choose a different invariant.")
         post = anc.app.goal.at(anc.app.args[0]).body
+        if _of_loop_invariant(anc, post):
+            # the failing formula is the loop invariant's own: no cut inside the ODE can fix
+            # that; the invariant (or the model) is what the student has to look at
+            out.append("this formula is part of the loop invariant J itself, so J is not "
+                       "preserved by the ODE: check the loop invariant (is this conjunct "
+                       "true along every run?) and the model's ODE, or add a differential cut "
+                       "that makes the derivative's sign provable.")
+        else:
+            out.append("strengthen it with a differential cut that makes the derivative's "
+                       "sign provable, or choose a different invariant.")
         dropped = [f for f in _dropped_facts(anc.app) if f != post]
         if dropped:
             out += [" Facts about variables the ODE changes are not available in the dI step "
@@ -466,6 +474,13 @@ def _hint(node: PNode, o) -> list:
     if rule == "loop" and idx == 1:
         return ["the loop invariant is not preserved by one iteration of the loop body."]
     if rule == "dW":
+        post = anc.app.goal.at(anc.app.args[0]).body if anc.app.args else None
+        if post is not None and _of_loop_invariant(anc, post):
+            return ["after the ODE only the domain, the differential cuts and constant facts "
+                    "are known, and they do not re-establish the loop invariant J: at the "
+                    "counterexample a conjunct of J is false after the ODE. Either J claims "
+                    "too much (weaken or change the loop invariant) or the ODE needs a "
+                    "differential cut (dC) that carries that conjunct through."]
         return ["after the ODE only the domain, the differential cuts and constant facts are "
                 "known, and they do not imply this: add a differential cut (dC) that does."]
     if rule == "cut":
@@ -479,6 +494,15 @@ def _hint(node: PNode, o) -> list:
     return []
 
 
+def _of_loop_invariant(node, formula) -> bool:
+    """``formula`` is (made of) conjuncts of the invariant of a loop the proof is inside."""
+    conj = set()
+    for a in _ancestors(node):
+        if a.app is not None and a.app.rule == "loop":
+            conj.update(flatten(a.app.args[1], And))
+    return bool(conj) and all(c in conj for c in flatten(formula, And))
+
+
 def _ancestors(node):
     n = node.parent
     while n is not None:
@@ -489,13 +513,16 @@ def _ancestors(node):
 def _eval_sympy(d, env):
     if not env:
         return None
-    if isinstance(d, dict):             # an exact normal form (dl.arith.poly)
-        try:
-            from dl.arith import poly
-            v = poly.as_constant(poly.substitute(d, {k: poly.constant(x) for k, x in env.items()}))
-            return None if v is None else _fmt_value(v)
-        except Exception:
-            return None
+    if isinstance(d, dict):             # an exact normal form (dl.arith.poly): evaluate it
+        total = Fraction(0)
+        for mono, c in d.items():
+            term = Fraction(c)
+            for x, e in mono:
+                if x not in env or (e < 0 and env[x] == 0):
+                    return None
+                term *= env[x] ** e
+            total += term
+        return _fmt_value(total)
     try:
         import sympy
         subs = {sympy.Symbol(k, real=True): sympy.Rational(v.numerator, v.denominator)

@@ -44,7 +44,10 @@ from dl.report.outline import (
 )
 from dl.syntax import (
     And,
+    Equiv,
     Formula,
+    Imply,
+    Or,
     Program,
     Term,
 )
@@ -432,13 +435,23 @@ class _Html:
             items = [self.m(f) for f in obj.ante]
             succ = [self.m(f) for f in obj.succ]
             return ", ".join(items) + ' <span class="vd">&#8194;⊢&#8194;</span> ' + ", ".join(succ)
-        if isinstance(obj, Formula) and isinstance(obj, And) and (define is obj or (
+        if isinstance(obj, (And, Or, Imply)) and (define is obj or (
                 ab.name_of(obj) is None and ab.fold(obj) is None)) and \
                 self._chars(obj, ab, define) > 70:
-            # long conjunctions: one <math> per conjunct, so the browser can wrap between them
-            parts = [self.m(c, raw) for c in
-                     flatten(obj, And, lambda g: ab.name_of(g) is not None or ab.fold(g) is not None)]
-            return ' <span class="and">∧</span> '.join(parts)
+            # a long formula is broken at its connectives: one <math> per operand, so the
+            # browser can wrap the line between them (it cannot inside one <math>); an
+            # operand that binds more loosely than the connective keeps its parentheses
+            def part(c, looser):
+                html_ = self.m(c, raw)
+                return f"({html_})" if isinstance(c, looser) else html_
+            if isinstance(obj, Imply):
+                return (part(obj.left, (Imply, Equiv)) + ' <span class="and">→</span> '
+                        + part(obj.right, (Equiv,)))
+            cls, sym, looser = (And, "∧", (Or, Imply, Equiv)) if isinstance(obj, And) else \
+                (Or, "∨", (Imply, Equiv))
+            parts = [part(c, looser) for c in
+                     flatten(obj, cls, lambda g: ab.name_of(g) is not None or ab.fold(g) is not None)]
+            return f' <span class="and">{sym}</span> '.join(parts)
         key = (id(obj), raw, define is not None)
         hit = self._mathml.get(key)
         outer = self.ab.used
