@@ -92,6 +92,10 @@ def main(argv=None) -> int:
                  ("intermediate (broken)", _broken)]
     browser = None if args.no_browser else chromium()
     print(f"{'page':32} {'MB':>6} {'generate s':>10} {'load ms':>8} {'math':>6}  problems")
+    if browser:     # the browser's own floor on this machine, now: a page with one formula
+        tiny = "<!DOCTYPE html><html><body><p><math><mi>x</mi><mo>≤</mo><mn>1</mn></math></p></body></html>"
+        floor = min(check_page(tiny)["load_ms"] for _ in range(max(1, args.repeat)))
+        print(f"{'(a one-formula page)':32} {0:6.2f} {0:10.2f} {floor:8.0f} {1:>6}  -", flush=True)
     for label, prove in jobs:
         parts = prove()
         best = None

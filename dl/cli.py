@@ -112,6 +112,12 @@ def _explain_arguments(parser: argparse.ArgumentParser) -> None:
     explain_command.add_arguments(parser)
 
 
+def _serve_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl import serve
+    parser.description = serve.DESCRIPTION
+    serve.add_arguments(parser)
+
+
 def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     from dl.sim import command as sim_command
     parser.description = sim_command.HELP
@@ -186,6 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     from dl.chain.command import add_parser as add_chain_parser
     add_chain_parser(sub)
 
+    sub.add_parser("serve", help="a local web app: walk a proof, edit its invariants, re-check",
+                   populate=_serve_arguments)
+
     e = sub.add_parser("export", help="write a self-contained .kyx archive of a model",
                        description="Write models/NAME.kyx with its annotations and, where the "
                                    "proof maps onto KeYmaera X tactics, a Bellerophon tactic.")
@@ -218,6 +227,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "simulate":
             from dl.sim import command as sim_command
             return sim_command.run(args)
+        if args.command == "serve":
+            from dl import serve
+            return serve.run(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_NOT_PROVED

@@ -167,3 +167,12 @@ def screenshot(html_path: Path, png: Path, *, width: int = 1200, height: int = 2
         raise RuntimeError("no chromium")
     _run(browser, [f"--window-size={width},{height}", f"--screenshot={png}",
                    Path(html_path).resolve().as_uri()], timeout)
+
+
+def dump_url(url: str, *, width: int = 1200, height: int = 900, timeout: float = 300) -> str:
+    """The DOM of ``url`` after it has loaded in headless Chromium (``--dump-dom``)."""
+    browser = chromium()
+    if browser is None:
+        raise RuntimeError("no chromium")
+    proc = _run(browser, [f"--window-size={width},{height}", "--dump-dom", url], timeout)
+    return proc.stdout
