@@ -329,7 +329,7 @@ def _lie_rows(app) -> list:
         except Exception:
             continue
         need = {">=": "≥ 0", ">": "≥ 0", "<=": "≤ 0", "<": "≤ 0", "=": "= 0", "!=": "= 0"}[cmp.op]
-        rows.append((Differential(diff), shown, need, d, cmp))
+        rows.append((Differential(_tidy(diff)), shown, need, d, cmp))
     return rows
 
 

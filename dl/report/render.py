@@ -505,7 +505,9 @@ class _Html:
         toc = self.outline(d.blocks)
         if d.schemas:
             toc = toc[:-5] + '<li><a href="#rules">Rules used</a></li></ul>'
-        out.append('<details class="outline" open><summary>Outline (every step)</summary>'
+        # a big proof's outline is long: one click away, so the page starts with the model
+        out.append(f'<details class="outline"{"" if self.collapse else " open"}>'
+                   '<summary>Outline (every step)</summary>'
                    f'<nav class="outline">{toc}</nav></details>')
         for b in d.blocks:
             out.append(self.block(b))
