@@ -25,7 +25,6 @@ Needs the ``serve`` extra (``pip install 'dl-verify[serve]'``: Starlette and uvi
 from __future__ import annotations
 
 import html
-import importlib.util
 import sys
 import threading
 from dataclasses import dataclass
@@ -114,12 +113,9 @@ class Explorer:
         self.baseline = None
 
     def _module(self):
-        if self.proof is None:
-            return None
-        spec = importlib.util.spec_from_file_location(f"dl_serve_{self.proof.stem}", self.proof)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)           # fresh: edits never leak between runs
-        return module
+        from dl.verify import load_proof_module
+        # loaded afresh for every run: an edit never leaks into the next one
+        return load_proof_module(self.proof) if self.proof is not None else None
 
     def fields(self, module) -> list[Field]:
         return annotations(self.text) + (script_formulas(module) if module is not None else [])
@@ -130,7 +126,11 @@ class Explorer:
 
         from dl.parse import ParseError, parse_archive, parse_formula
         from dl.verify import verify_file
-        module = self._module()
+        try:
+            module = self._module()
+        except Exception as exc:        # the user's script: say what, never a traceback
+            return [], [f"{self.proof}: cannot load the proof script: {type(exc).__name__}: "
+                        f"{exc}"], None, None, self.text
         fields = self.fields(module)
         errors = []
         text = self.text
@@ -274,5 +274,9 @@ def run(args) -> int:
             return 2
     import uvicorn
     print(f"dl serve: http://{HOST}:{args.port}/  (Ctrl-C stops it)", file=sys.stderr)
-    uvicorn.run(app(args.target), host=HOST, port=args.port, log_level="warning")
+    try:
+        uvicorn.run(app(args.target), host=HOST, port=args.port, log_level="warning")
+    except (OSError, SystemExit) as exc:          # the port is taken, say
+        print(f"dl serve: cannot serve on {HOST}:{args.port}: {exc}", file=sys.stderr)
+        return 2
     return 0
