@@ -21,7 +21,11 @@ Public API::
 
 The work is split by what it does: :mod:`dl.report.document` (what a proof sketch is made of),
 :mod:`dl.report.outline` (building it from the recorded proof), :mod:`dl.report.render` (text,
-Markdown, HTML, LaTeX).
+Markdown, HTML, LaTeX); for readability at scale :mod:`dl.report.tidy` (premises tidied for
+display only), :mod:`dl.report.fold` (the model's Definitions folded back into their names),
+:mod:`dl.report.share` (a long repeated formula written once, as ``φₖ``) and
+:mod:`dl.report.rst` (the proof script's docstring).  The mathematical printers are
+:mod:`dl.notation`; Jupyter's display hooks :mod:`dl.report.display`.
 """
 from __future__ import annotations
 
