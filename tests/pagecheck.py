@@ -97,7 +97,7 @@ window.addEventListener("load", () => {
   };
   walk(document.body);
   if (out.page_width > vw + 1) say("the page scrolls sideways", document.body, out.page_width - vw + "px");
-  const link = document.querySelector(".summary a[href^='#']");
+  const link = document.querySelector(window.DL_FOLLOW || ".summary a[href^='#']");
   out.summary_link = link ? link.getAttribute("href") : null;
   if (link) {
     link.click();
@@ -137,15 +137,20 @@ def _run(browser: str, args: list, timeout: float) -> subprocess.CompletedProces
                               env={**os.environ, "HOME": profile})
 
 
-def check_page(html: str, *, width: int = 1200, height: int = 900, timeout: float = 300) -> dict:
+def check_page(html: str, *, width: int = 1200, height: int = 900, timeout: float = 300,
+               follow: str | None = None) -> dict:
     """Load ``html`` in headless Chromium and return the script's findings (see above), plus
-    ``wall_s``: the browser's whole run, start-up included."""
+    ``wall_s``: the browser's whole run, start-up included.  ``follow``: a CSS selector of the
+    link to follow (default: the summary's link to the first failing step)."""
     browser = chromium()
     if browser is None:
         raise RuntimeError("no chromium")
     with tempfile.TemporaryDirectory(prefix="dl-page-") as d:
         page = Path(d) / "page.html"
-        page.write_text(html.replace("</body>", CHECK_JS + "</body>", 1), encoding="utf-8")
+        script = CHECK_JS
+        if follow:
+            script = f"<script>window.DL_FOLLOW = {json.dumps(follow)};</script>" + script
+        page.write_text(html.replace("</body>", script + "</body>", 1), encoding="utf-8")
         t = time.perf_counter()
         proc = _run(browser, [f"--window-size={width},{height}", "--dump-dom",
                               page.as_uri()], timeout)

@@ -67,6 +67,10 @@ def test_complete2d_page_reads_in_the_browser():
     html = _model_page("complete2d")
     report = check_page(html, timeout=CAP_SECONDS)
     _assert_readable(report)
+    # a figure's link to a shared name leads to its definition (in a list that starts closed)
+    named = check_page(html, timeout=CAP_SECONDS, follow=".where a[href^='#n-']")
+    assert named["link_target"] and named["link_target_shown"] and named["link_target_in_view"]
+    assert named["link_target_text"].startswith(("φ", "x′"))
 
 
 @pytest.mark.parametrize("width", [1200, 700])

@@ -555,9 +555,13 @@ class _Html:
             for nm, e in b.items:
                 rows.append(f'<div class="nm" id="{_name_anchor(nm)}">{self.m(_name_token(nm))} = '
                             f"{self.m(e, define=e)}</div>")
+            # a big proof's list is closed (a figure's link opens it: the browser opens the
+            # <details> around the target of a link)
             return ('<p>Each name stands for exactly one formula (or ODE) that the proof shows '
                     'more than once; a figure links to the names it uses.</p>'
-                    f'<div class="names">{"".join(rows)}</div>')
+                    f'<details class="more"{"" if self.collapse else " open"}><summary>'
+                    f'the {len(b.items)} names</summary><div class="names">{"".join(rows)}</div>'
+                    "</details>")
         if isinstance(b, Pre):
             return f"<pre>{_html.escape(b.text)}</pre>"
         if isinstance(b, Minor):
