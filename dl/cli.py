@@ -32,7 +32,9 @@ as it is.
 """
 
 VERIFY_HELP = """\
-TARGET is a model name or a path to a .kyx file.  A name is looked up in the current project
+TARGET is a model name, a path to a .kyx file, a folder (its .kyx files, not its subfolders:
+`dl verify models/`) or a glob pattern (`dl verify 'models/*.kyx'`; one that matches nothing
+is an error).  A name is looked up in the current project
 (the nearest folder, from the working directory up, with a models/ folder: models/NAME.kyx
 and, if present, proofs/NAME.py from the same project), then among the bundled models (the
 paper's, shipped with the package).  A file in a folder named models/ gets its proof script
@@ -139,11 +141,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="verify every model in models/*.kyx (models/open/ holds the unsafe or "
                         "unproved ones and is left out)")
     v.add_argument("--changed", nargs="?", const="HEAD", metavar="REV",
-                   help="only models/proofs changed since git revision REV (default HEAD)")
+                   help="only the models whose .kyx, proof script or anything that script "
+                        "read (recorded when it ran) changed since git revision REV (default "
+                        "HEAD); never less strict than --all (docs/ci.md)")
     v.add_argument("--entry", action="append", metavar="NAME",
                    help="only the entry with this name (repeatable)")
     v.add_argument("--json", nargs="?", const="-", metavar="OUT",
-                   help="write the JSON report to OUT (default: standard output)")
+                   help="write the JSON report to OUT (default: standard output), signed "
+                        "with DL_REPORT_KEY (else a key of your own) for dl report merge")
     v.add_argument("--junit", metavar="OUT", help="write a JUnit XML report to OUT")
     v.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="z3 time limit per obligation (default 10)")
@@ -176,7 +181,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("report", help="merge JSON reports of shards (dl report merge)")
     rsub = rp.add_subparsers(dest="report_command", metavar="ACTION")
-    m = rsub.add_parser("merge", help="merge JSON reports into one (and optionally JUnit)")
+    m = rsub.add_parser("merge", help="merge JSON reports into one (and optionally JUnit)",
+                        description="Merge the signed JSON reports of CI shards.  A report "
+                                    "that is not signed, was altered, or was signed with "
+                                    "another key (DL_REPORT_KEY, else your own) is refused "
+                                    "(exit 2); see docs/ci.md for what merge takes on trust.")
     m.add_argument("inputs", nargs="+", metavar="REPORT.json")
     m.add_argument("-o", "--output", metavar="OUT", help="merged JSON (default: stdout)")
     m.add_argument("--junit", metavar="OUT", help="also write the merged JUnit XML")
@@ -240,14 +249,20 @@ def main(argv: list[str] | None = None) -> int:
 def cmd_verify(args) -> int:
     from dl import gate
     from dl.report.text import render_file, shown, summary, to_json
+    from dl.pipeline.locate import expand_targets
     from dl.verify import all_models, looked_for, resolve_target
 
-    targets = list(args.targets)
+    try:                # folders and glob patterns ('models/*.kyx'), as CI configs give them
+        targets = expand_targets(list(args.targets))
+    except ValueError as exc:
+        print(f"dl verify: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     if args.all:
         targets += [m for m in all_models() if m not in targets]
     if args.changed:
         try:
-            changed, why = gate.changed_targets(args.changed)
+            changed, why = gate.changed_targets(args.changed,
+                                                cache_dir=args.cache or gate.default_cache_dir())
         except ValueError as exc:
             print(f"dl verify --changed: {exc}", file=sys.stderr)
             return EXIT_USAGE
@@ -371,16 +386,15 @@ def cmd_report(args) -> int:
         except (OSError, ValueError) as exc:
             print(f"dl report merge: {path}: {exc}", file=sys.stderr)
             return EXIT_USAGE
-    try:
-        results = gate.merge(docs)
-        plan = gate.merged_plan(docs)
-    except (KeyError, TypeError, AttributeError) as exc:
+    try:        # signatures checked, contents re-checked (dl.report.signing, docs/ci.md)
+        results, merged = gate.merged_report(docs, list(args.inputs))
+    except (KeyError, TypeError, AttributeError, IndexError) as exc:
         print(f"dl report merge: not a dl verify JSON report ({exc})", file=sys.stderr)
         return EXIT_USAGE
     except ValueError as exc:
         print(f"dl report merge: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    text = json.dumps(gate.to_json_doc(results, plan), indent=2)
+    text = json.dumps(merged, indent=2)
     if args.output:
         with open(args.output, "w", encoding="utf-8") as fh:
             fh.write(text + "\n")
