@@ -253,7 +253,7 @@ class _MathML(_Unicode):
         if key == "amp":        # the ODE's "&": as much room as a binary connective
             return '<mo lspace="0.5em" rspace="0.5em">&amp;</mo>'
         if key in ("not", "forall", "exists", "neg", "?"):
-            return f'<mo form="prefix" lspace="0" rspace="0.1em">{html.escape(s)}</mo>'
+            return f'<mo form="prefix" rspace="0.1em">{html.escape(s)}</mo>'
         return f"<mo>{html.escape(s)}</mo>"
 
     def row(self, parts) -> str:
@@ -274,9 +274,14 @@ class _MathML(_Unicode):
         return f"<mi mathvariant=\"normal\">{html.escape(s)}</mi>"
 
     def token(self, t: Token) -> str:
-        upright = t.name in _GREEK or len(t.name) > 1
-        base = (f'<mi mathvariant="normal">{html.escape(t.name)}</mi>' if upright
-                else f"<mi>{html.escape(t.name)}</mi>")
+        # a one-letter <mi> is italic; Γ, Δ, α, φ are upright (class g: text-transform none);
+        # a longer name is upright anyway
+        if len(t.name) > 1:
+            base = f"<mi>{html.escape(t.name)}</mi>"
+        elif t.name in _GREEK:
+            base = f'<mi class="g">{html.escape(t.name)}</mi>'
+        else:
+            base = f"<mi>{html.escape(t.name)}</mi>"
         if t.sup and t.sub:
             return f"<msubsup>{base}<mn>{html.escape(t.sub)}</mn><mi>{html.escape(t.sup)}</mi></msubsup>"
         if t.sub:

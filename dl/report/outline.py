@@ -665,7 +665,9 @@ class _Builder:
                 show = node.children[0]
                 t = _relative(show.label, s.label) if show.label != s.label else app.detail
                 ob = self.obl_block(show, t)
-                s.blocks.append(Lemma(_tidy(app.args[0]), t, ob, _figure(app)))
+                fig = _figure(app)
+                fig.full = []           # a cut's premises are its goal and the one new fact
+                s.blocks.append(Lemma(_tidy(app.args[0]), t, ob, fig))
                 stack.append((node.children[1], s))
                 continue
             if rule in IMPORTANT:

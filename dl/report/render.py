@@ -376,7 +376,7 @@ pre.full{font-size:.78em;max-height:28em}
 ul.prog{list-style:none;padding-left:1em}ul.prog li{margin:.1em 0}
 table.obls{border-collapse:collapse;font-size:.88em}table.obls td,table.obls th{border-bottom:1px solid #e3e6ea;padding:.15em .6em;text-align:left}
 details.more>summary{cursor:pointer;color:#4a6da0;font-size:.85em;margin-left:1em}
-math{font-size:1.05em;math-style:normal}mi.v{font-style:italic}
+math{font-size:1.05em;math-style:normal}mi.v{font-style:italic}mi.g{text-transform:none;font-style:normal}
 :target{scroll-margin-top:.5em}.obl:target{outline:3px solid #e5b100}
 .rules pre{font-size:.8em}
 """
@@ -610,7 +610,7 @@ class _Html:
             links = []
             for nm in sorted(used, key=_name_order):
                 anchor, text = self.anchors.get(nm, (_name_anchor(nm), ""))
-                title = text if len(text) <= 120 else text[:120] + " …"
+                title = text if len(text) <= 60 else text[:60] + " …"
                 links.append(f'<a href="#{anchor}" title="{_html.escape(title)}">'
                              f"{_html.escape(_name_text(nm))}</a>")
             where = '<div class="where">names: ' + "".join(links) + "</div>"
