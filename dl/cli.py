@@ -12,6 +12,8 @@ import argparse
 import sys
 
 EXIT_PROVED, EXIT_NOT_PROVED, EXIT_USAGE = 0, 1, 2
+EXIT_INTERNAL = 4                     # a bug of dl itself (an unexpected exception)
+EXIT_INTERRUPTED = 128                # + the signal: 130 for SIGINT (Ctrl-C), 143 for SIGTERM
 
 DESCRIPTION = """\
 Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives.
@@ -61,8 +63,11 @@ The proof cache holds z3 answers in ~/.cache/dl-verify/answers (or $XDG_CACHE_HO
 or --cache DIR), authenticated by a key that only ever lives in ~/.cache/dl-verify/key;
 --recheck and --no-cache never read it.
 
-exit status: 2 if any file or entry is an input error (others are still verified), else 1
-if something is open/refuted/failed, else 0 (all proved).
+exit status: 130 (Ctrl-C) or 143 (SIGTERM) if the run was interrupted (the reports are still
+written, marked interrupted); else 4 if dl itself failed (an internal error: a bug); else 2
+if any file or entry is an input error (others are still verified) or a report could not be
+written; else 1 if something is open/refuted/error (a proof script that stopped, crashed or
+hung included); else 0 (all proved).
 """
 
 
@@ -195,9 +200,70 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    """Run one command and return its exit code; never a traceback (an unexpected exception
+    is dl's own bug: one line, and ``EXIT_INTERNAL``)."""
     try:
-        args = parser.parse_args(argv)
+        return _main(argv)
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return EXIT_INTERRUPTED + 2
+    except Exception as exc:  # noqa: BLE001 - the one place a bug becomes an exit code
+        import os
+        import traceback
+        where = traceback.extract_tb(exc.__traceback__)
+        at = f" at {where[-1].filename}:{where[-1].lineno}" if where else ""
+        _err(f"dl: internal error{at}: {type(exc).__name__}: {exc} (a bug of dl; please "
+             f"report it; DL_TRACEBACK=1 shows the traceback)")
+        if os.environ.get("DL_TRACEBACK"):
+            traceback.print_exc()
+        return EXIT_INTERNAL
+
+
+def _err(text: str) -> None:
+    from dl.report.output import err
+    err(text)
+
+
+# options whose value is optional: ``--json car_brake`` must not take the model for a file
+_OPTIONAL_VALUE = {"--json": "-", "--falsify": "dl-traces", "--changed": "HEAD"}
+
+
+def _unswallow(argv: list[str]) -> list[str]:
+    """``dl verify --json NAME``: when NAME is a model (a name dl finds, or a ``.kyx`` path)
+    and not a JSON file, it is a target and the option takes its default (``--json=NAME``
+    still means a file)."""
+    if not argv or argv[0] != "verify":
+        return argv
+    out = list(argv)
+    for i in range(len(out) - 1):
+        opt, word = out[i], out[i + 1]
+        if opt in _OPTIONAL_VALUE and not word.startswith("-") and _names_a_model(word):
+            out[i] = f"{opt}={_OPTIONAL_VALUE[opt]}"
+    return out
+
+
+def _names_a_model(word: str) -> bool:
+    from pathlib import Path
+    if word.endswith(".json"):
+        return False
+    if word.endswith((".kyx", ".kya", ".key")):
+        return True
+    from dl.pipeline.locate import resolve_target
+    try:
+        model, _ = resolve_target(word)
+        return model.is_file() and not Path(word).is_dir()
+    except (OSError, ValueError):
+        return False
+
+
+def _main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    argv = _unswallow(list(sys.argv[1:] if argv is None else argv))
+    try:
+        args, extra = parser.parse_known_args(argv)
+        if extra:       # the sub-command's own usage, not the top-level one
+            sub = _subparser(parser, getattr(args, "command", None))
+            (sub or parser).error(f"unrecognized arguments: {' '.join(extra)}")
     except SystemExit as exc:          # argparse already printed usage / help
         return EXIT_PROVED if exc.code == 0 else EXIT_USAGE
     if args.command is None:
@@ -219,10 +285,19 @@ def main(argv: list[str] | None = None) -> int:
             from dl.sim import command as sim_command
             return sim_command.run(args)
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_NOT_PROVED
+        _err("interrupted")
+        return EXIT_INTERRUPTED + 2
     parser.print_help()
     return EXIT_USAGE
+
+
+def _subparser(parser: argparse.ArgumentParser, command: str | None):
+    if command is None:
+        return None
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices.get(command)
+    return None
 
 
 def cmd_verify(args) -> int:
@@ -248,8 +323,9 @@ def cmd_verify(args) -> int:
         print("dl verify: name a model or a .kyx file, or use --all (see dl verify --help)",
               file=sys.stderr)
         return EXIT_USAGE
-    if args.timeout <= 0 or args.jobs < 1:
-        print("dl verify: --timeout and --jobs must be positive", file=sys.stderr)
+    if not 0 < args.timeout < float("inf") or args.jobs < 1:     # nan fails both tests
+        print("dl verify: --timeout must be a positive finite number of seconds and --jobs "
+              "a positive integer", file=sys.stderr)
         return EXIT_USAGE
     for target in targets:
         model, _ = resolve_target(target)
@@ -275,43 +351,60 @@ def cmd_verify(args) -> int:
         return EXIT_USAGE
 
     to_stdout = args.json == "-"
-    progress = (lambda label: print(f"    … {label}", file=sys.stderr, flush=True)) \
-        if args.progress else None
+    progress = (lambda label: _err(f"    … {label}")) if args.progress else None
 
     def on_entry(i, n, item):
         if not args.quiet and not to_stdout:
-            print(f"[{i + 1}/{n}] {shown(item.model)} #{item.position}: {shown(item.entry)}",
-                  file=sys.stderr,
-                  flush=True)
+            _err(f"[{i + 1}/{n}] {shown(item.model)} #{item.position}: {shown(item.entry)}")
 
     cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())
-    try:
-        results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
-                           cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
-                           progress=progress, fallback=not args.no_fallback,
-                           falsify_dir=args.falsify, recheck=args.recheck,
-                           archives=archives)
-    except Exception as exc:  # e.g. a proof script that does not import: report, no traceback
-        print(f"dl verify: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    info = gate.RunInfo()
+    results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
+                       cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
+                       progress=progress, fallback=not args.no_fallback,
+                       falsify_dir=args.falsify, recheck=args.recheck,
+                       archives=archives, info=info)
+    return _write_verify_reports(args, results, plan, info)
+
+
+def _write_verify_reports(args, results, plan, info) -> int:
+    """Every report the user asked for, each on its own (one that cannot be written loses
+    no other), then the exit code."""
+    from dl import gate
+    from dl.pipeline.isolate import signal_name
+    from dl.report.output import Reports
+    from dl.report.text import render_file, summary, to_json
+    reports = Reports("dl verify")
+    for warning in info.warnings:
+        _err(f"dl verify: warning: {warning}")
+    interrupted = signal_name(info.signal) if info.signal else None
+    to_stdout = args.json == "-"
     if not to_stdout:
         for r in results:
-            print(render_file(r, outline=not args.quiet))
-            print()
+            reports.out(render_file(r, outline=not args.quiet) + "\n")
     if args.json:
         text = to_json(results, several=len(results) != 1 or args.all or bool(args.changed),
-                       plan=plan)
+                       plan=plan, interrupted=interrupted)
         if to_stdout:
-            print(text)
+            reports.out(text, report=True)
         else:
-            with open(args.json, "w", encoding="utf-8") as fh:
-                fh.write(text + "\n")
+            reports.file(args.json, text + "\n", "JSON report")
     if args.junit:
-        with open(args.junit, "w", encoding="utf-8") as fh:
-            fh.write(gate.junit(results))
+        reports.file(args.junit, gate.junit(results, interrupted=interrupted), "JUnit report")
     if not to_stdout:
-        print(summary(results))
-    return exit_code(results)
+        line = summary(results, wall=info.wall_seconds, workers=info.workers)
+        reports.out(f"INTERRUPTED ({interrupted}): {line}" if interrupted else line)
+    if interrupted:
+        _err(f"dl verify: interrupted by {interrupted}; the reports show what was verified")
+        return EXIT_INTERRUPTED + info.signal
+    code = exit_code(results)
+    if info.internal_errors:
+        _err(f"dl verify: {info.internal_errors} internal error(s) of dl (see the entries "
+             f"marked 'internal error')")
+        return EXIT_INTERNAL
+    if reports.lost:
+        return EXIT_USAGE
+    return code
 
 
 def version_text() -> str:
@@ -338,7 +431,7 @@ def exit_code(results) -> int:
         from dl.report.text import shown
         for r in results:
             if r.error:
-                print(shown(r.error), file=sys.stderr)
+                _err(shown(r.error))
         return EXIT_USAGE
     if all(e.status == "proved" for r in results for e in r.entries):
         return EXIT_PROVED

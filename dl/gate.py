@@ -118,22 +118,50 @@ def parse_shard(spec: str) -> tuple[int, int]:
     return k, n
 
 
-def _configure_oracle(cache_dir: str | None, dump_dir: str | None, recheck: bool) -> None:
-    """``cache_dir`` None: no cache.  With ``recheck`` the cache is written, never read."""
+def _configure_oracle(cache_dir: str | None, dump_dir: str | None, recheck: bool,
+                      info: "RunInfo | None" = None) -> None:
+    """``cache_dir`` None: no cache.  With ``recheck`` the cache is written, never read.  A
+    cache folder that cannot be used (read-only, another user's, not a folder) is bypassed
+    with a warning in ``info``: it is a convenience, and its loss costs only z3 calls."""
     from dl.arith import z3bridge
     cache = None
     if cache_dir:
         from dl.arith.cache import ProofCache
-        cache = ProofCache(cache_dir, read=not recheck)
+        try:
+            cache = ProofCache(cache_dir, read=not recheck)
+        except OSError as exc:
+            if info is not None:
+                info.warn(f"the proof cache {cache_dir} cannot be used "
+                          f"({exc.strerror or exc}): verifying without it")
     z3bridge.configure(cache=cache, dump_dir=dump_dir)
 
 
-def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None,
-              fallback: bool = True, falsify_dir: str | None = None,
-              recheck: bool = False, archive=None) -> EntryResult:
-    _configure_oracle(cache_dir, dump_dir, recheck)
-    from dl.pipeline.verdict import RECHECK
-    RECHECK.enabled = recheck
+@record
+class RunInfo:
+    """What a run says besides its results: the signal that stopped it (0: none), warnings
+    (a cache bypassed, entries of it rejected), whether dl itself failed somewhere (an
+    internal error: exit code 4), and the wall-clock time of the run."""
+    signal: int
+    warnings: list[str]
+    internal_errors: int
+    wall_seconds: float
+    workers: int
+
+    def __init__(self) -> None:
+        self.signal = 0
+        self.warnings = []
+        self.internal_errors = 0
+        self.wall_seconds = 0.0
+        self.workers = 1
+
+    def warn(self, text: str) -> None:
+        if text not in self.warnings:
+            self.warnings.append(text)
+
+
+def _run_item(item: WorkItem, timeout: float, progress=None, fallback: bool = True,
+              falsify_dir: str | None = None, archive=None) -> EntryResult:
+    """Prove one work item in this process (the oracle already configured)."""
     module = load_proof_module(Path(item.proof)) if item.proof else None
     result = verify_file(item.model, None, module, timeout, progress,
                          fallback=fallback, falsify_dir=falsify_dir, positions=[item.position],
@@ -153,27 +181,56 @@ def _run_item(item: WorkItem, timeout: float, cache_dir, dump_dir, progress=None
     return entry
 
 
-def _worker_init():
-    # keep worker output quiet and deterministic
-    os.environ.setdefault("PYTHONHASHSEED", "0")
+def worker_count(jobs: int, entries: int) -> int:
+    """``--jobs N``: never more processes than entries, or than the cores this process may
+    run on (``--jobs 100000`` once started 100,000 on a shared machine)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(jobs, entries, cores))
 
 
 def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout: float = 10.0,
         cache_dir: str | None = None, dump_dir: str | None = None, on_entry=None,
         progress=None, fallback: bool = True,
         falsify_dir: str | None = None, recheck: bool = False,
-        archives: dict | None = None) -> list[FileResult]:
+        archives: dict | None = None, info: RunInfo | None = None) -> list[FileResult]:
     """Prove the work items.  ``archives`` (filled by :func:`plan`): the parsed files, so no
-    file is read again; a file missing from it is read by its item (as without it)."""
+    file is read again; a file missing from it is read by its item (as without it).
+
+    Each item runs in a child process of its own (:mod:`dl.pipeline.isolate`), so that a proof
+    script's ``sys.exit``, crash or hang ends only its entry (``error``, naming the script's
+    line); ``info`` (a :class:`RunInfo`) receives the signal that interrupted the run, if
+    any — the items not finished are then ``error`` "interrupted" — and the warnings."""
+    import time
+    info = info if info is not None else RunInfo()
+    began = time.perf_counter()
     results: dict[int, EntryResult] = {}
     archives = archives or {}
     saved_gc = gc.get_threshold()
-    gc.set_threshold(*_RUN_GC_THRESHOLD)      # workers forked below inherit it
+    gc.set_threshold(*_RUN_GC_THRESHOLD)      # children forked below inherit it
+    from dl.arith import z3bridge
+    from dl.pipeline.verdict import RECHECK
+    saved = (z3bridge.settings.cache, z3bridge.settings.dump_dir)
     try:
-        _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, progress,
-                   fallback, falsify_dir, recheck, archives)
+        _configure_oracle(cache_dir, dump_dir, recheck, info)
+        RECHECK.enabled = recheck
+        from dl.pipeline import isolate
+        if isolate.can_contain():
+            _run_contained(items, results, jobs, timeout, on_entry, progress, fallback,
+                           falsify_dir, archives, info)
+        else:                   # no fork (Windows): in this process, one after the other
+            for n, item in enumerate(items):
+                if on_entry:
+                    on_entry(n, len(items), item)
+                results[item.index] = _run_item(item, timeout, progress, fallback,
+                                                falsify_dir, archives.get(item.model))
     finally:
         gc.set_threshold(*saved_gc)
+        z3bridge.configure(*saved)
+        RECHECK.enabled = False
+    info.wall_seconds = time.perf_counter() - began
     # regroup by file, in plan order
     files: dict[str, FileResult] = {}
     for item in items:
@@ -192,38 +249,161 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
 _RUN_GC_THRESHOLD = (50_000, 20, 20)
 
 
-def _run_items(items, results, jobs, timeout, cache_dir, dump_dir, on_entry, progress,
-               fallback, falsify_dir, recheck, archives) -> None:
-    if jobs <= 1 or len(items) <= 1:
-        from dl.arith import z3bridge
-        saved = (z3bridge.settings.cache, z3bridge.settings.dump_dir)
-        try:
-            for n, item in enumerate(items):
-                if on_entry:
-                    on_entry(n, len(items), item)
-                results[item.index] = _run_item(item, timeout, cache_dir, dump_dir, progress,
-                                                fallback, falsify_dir, recheck,
-                                                archives.get(item.model))
-        finally:
-            z3bridge.configure(*saved)
-            from dl.pipeline.verdict import RECHECK
-            RECHECK.enabled = False
-    else:
-        if cache_dir:
-            # make the user's key once, before the workers start (each would make its own)
-            from dl.arith.cache import load_user_key
-            load_user_key()
-        from concurrent.futures import ProcessPoolExecutor   # only for --jobs (slow import)
-        with ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init) as pool:
-            # the workers get the plan's archive too (pickled: cheaper than parsing again)
-            futures = {item.index: pool.submit(_run_item, item, timeout, cache_dir, dump_dir,
-                                               None, fallback, falsify_dir, recheck,
-                                               archives.get(item.model))
-                       for item in items}
-            for n, item in enumerate(items):
-                results[item.index] = futures[item.index].result()
-                if on_entry:
-                    on_entry(n, len(items), item)
+def _run_contained(items, results, jobs, timeout, on_entry, progress, fallback, falsify_dir,
+                   archives, info: RunInfo) -> None:
+    """Every item in a forked child (at most ``worker_count`` at once); the parent turns what
+    came back — or how the child ended — into the item's result (:func:`_received`)."""
+    import time
+    from dl.arith import z3bridge
+    from dl.pipeline import isolate
+    by_index = {item.index: item for item in items}
+    _import_before_forking(items, archives, falsify_dir)
+    started: dict[int, float] = {}
+    order = {item.index: n for n, item in enumerate(items)}
+    workers = worker_count(jobs, len(items))
+    info.workers = workers
+    # a child in the middle of a question may take the whole cap (z3's own timeout) before
+    # its next sign of progress; past that (and a margin) it is stopped
+    cap = z3bridge.budget(timeout)[1]
+    stall = cap + max(2.0, 0.1 * cap)
+
+    def work(item: WorkItem) -> dict:
+        return _item_in_child(item, timeout, progress if workers == 1 else None, fallback,
+                              falsify_dir, archives.get(item.model))
+
+    def on_start(index: int) -> None:
+        started[index] = time.perf_counter()
+        if on_entry:
+            on_entry(order[index], len(items), by_index[index])
+
+    def on_done(index: int, outcome) -> None:
+        results[index] = _received(by_index[index], outcome,
+                                   time.perf_counter() - started.get(index, time.perf_counter()),
+                                   archives, info)
+
+    state = isolate.RunState()
+    outcomes = isolate.run_contained([(item.index, item) for item in items], work, workers,
+                                     stall, on_start, on_done, state)
+    info.signal = state.signal
+    for index, outcome in outcomes.items():
+        if index not in results:
+            results[index] = _received(by_index[index], outcome, 0.0, archives, info)
+
+
+def _import_before_forking(items, archives, falsify_dir) -> None:
+    """What the children will need, imported once here: a child's own imports die with it
+    (the Bellerophon interpreter and the simulator are imported only when some entry needs
+    them)."""
+    import dl.tactics.script  # noqa: F401  (what proof scripts import)
+    if any(archive is not None and any(e.tactics for e in archive.entries)
+           for archive in archives.values()):
+        import dl.tactics.bellerophon  # noqa: F401
+    if falsify_dir:
+        import dl.sim.certify  # noqa: F401
+
+
+def _item_in_child(item: WorkItem, timeout, progress, fallback, falsify_dir, archive) -> dict:
+    """In the child: prove the item, return plain data (the parent unpickles nothing)."""
+    from dl.arith import z3bridge
+    cache = z3bridge.settings.cache
+    asked = z3bridge.settings.asked
+    result = _run_item(item, timeout, progress, fallback, falsify_dir, archive)
+    out = {"entry": _entry_data(result), "asked": z3bridge.settings.asked - asked}
+    if cache is not None:
+        out["cache"] = {"rejected": cache.stats.rejected[:20],
+                        "n_rejected": len(cache.stats.rejected),
+                        "failed": getattr(cache.stats, "failed", [])[:1]}
+    return out
+
+
+def _entry_data(e: EntryResult) -> dict:
+    data = e.as_json()
+    data["formulas"] = [o.formula for o in e.obligations]
+    return data
+
+
+def _received(item: WorkItem, outcome, seconds: float, archives: dict,
+              info: RunInfo) -> EntryResult:
+    """The item's result from its child's outcome.  A result is taken only when it is about
+    this item — its position, its name, and (for ``proved``) exactly the problem the plan's
+    own reading of the file expands to, so a child whose proof script altered the entry it
+    was given cannot pass a proof of something else for it."""
+    from dl.arith import z3bridge
+    where = f"proof script {Path(item.proof).name}" if item.proof else "auto"
+    who = "the proof script" if item.proof else "the proof"
+    if outcome.kind == "interrupted":
+        return EntryResult(item.entry, "error", seconds, f"not verified: {outcome.message}",
+                           index=item.position)
+    if outcome.kind == "failed":
+        if outcome.internal:
+            info.internal_errors += 1
+        return EntryResult(item.entry, "error", seconds, f"{who} stopped: {outcome.message}",
+                           method=where, index=item.position)
+    value = outcome.value
+    try:
+        data = value["entry"]
+        z3bridge.settings.asked += int(value.get("asked", 0))
+        entry = _entry_from_data(data)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        info.internal_errors += 1
+        return EntryResult(item.entry, "error", seconds, f"internal error: the proof process "
+                           f"sent a malformed result ({type(exc).__name__}: {exc})",
+                           index=item.position)
+    _cache_notes(value.get("cache"), info)
+    if entry.index != item.position or entry.name != item.entry             or entry.status not in ("proved", "open", "refuted", "error"):
+        info.internal_errors += 1
+        return EntryResult(item.entry, "error", seconds, "internal error: the proof process "
+                           "reported on another entry than the one it was given",
+                           index=item.position)
+    if entry.status == "proved":
+        expected = _planned_problem(item, archives)
+        if expected is None or entry.problem != expected:
+            return EntryResult(item.entry, "error", seconds,
+                               "the proof is not about the entry's problem as the plan read "
+                               "it (did the proof script change the entry?)",
+                               entry.obligations, entry.method, index=item.position,
+                               problem=expected or "")
+    return entry
+
+
+def _entry_from_data(e: dict) -> EntryResult:
+    formulas = e.get("formulas") or [""] * len(e["obligations"])
+    obligations = [Obligation(str(o["label"]), str(o["status"]), float(o["seconds"]),
+                              str(o.get("reason", "")),
+                              {str(k): str(v) for k, v in o.get("counterexample", {}).items()},
+                              str(f))
+                   for o, f in zip(e["obligations"], formulas)]
+    return EntryResult(str(e["name"]), str(e["status"]), float(e["seconds"]), str(e["message"]),
+                       obligations, method=str(e.get("method", "")),
+                       input_error=bool(e.get("input_error", False)), index=int(e["index"]),
+                       problem=str(e.get("problem") or ""))
+
+
+def _planned_problem(item: WorkItem, archives: dict) -> str | None:
+    """The entry's expanded problem as the parent reads it (the plan's archive, else the
+    file), or None when it cannot be read."""
+    from dl.pipeline.verdict import problem_text
+    archive = archives.get(item.model)
+    if archive is None:
+        archive, failed = read_archive(item.model)
+        if failed is not None:
+            return None
+        archives[item.model] = archive
+    try:
+        return problem_text(archive.entries[item.position].expanded_problem())
+    except Exception:  # noqa: BLE001 - whatever it is, nothing is "proved" on its strength
+        return None
+
+
+def _cache_notes(cache: dict | None, info: RunInfo) -> None:
+    if not cache:
+        return
+    for failed in cache.get("failed", []):
+        info.warn(f"the proof cache could not be written ({failed}): answers of this run "
+                  f"are not kept")
+    if cache.get("n_rejected"):
+        info.warn(f"proof cache entries failed their integrity check and were ignored "
+                  f"(re-proved by z3), e.g. {cache['rejected'][0]}")
 
 
 # ───────────────────────────── reports ─────────────────────────────
@@ -236,9 +416,11 @@ def _case_name(r: FileResult, e: EntryResult) -> str:
     return shown(e.name) if same == 1 else f"{shown(e.name)} [#{e.index}]"
 
 
-def junit(results: list[FileResult]) -> str:
+def junit(results: list[FileResult], interrupted: str | None = None) -> str:
     """JUnit XML: one testsuite per file, one testcase per entry (properties: its position in
-    the file and the SHA-256 of the problem it is about); obligations in the failure."""
+    the file and the SHA-256 of the problem it is about); obligations in the failure.
+    ``interrupted``: the signal that stopped the run (the report is partial: said in the
+    name of the test suites, and the entries not verified are errors)."""
     # imported here: xml.sax.saxutils pulls in urllib.request, most of a start-up's imports
     from xml.sax.saxutils import escape as _escape, quoteattr as _quoteattr
     from dl.report.text import shown
@@ -256,7 +438,8 @@ def junit(results: list[FileResult]) -> str:
     errs = sum(1 for r in results for e in r.entries if e.status == "error") + \
         sum(1 for r in results if r.error)
     secs = sum(e.seconds for r in results for e in r.entries)
-    lines.append(f'<testsuites name="dl verify" tests="{total}" failures="{failures}" '
+    title = f"dl verify (interrupted by {interrupted})" if interrupted else "dl verify"
+    lines.append(f'<testsuites name="{title}" tests="{total}" failures="{failures}" '
                  f'errors="{errs}" time="{secs:.3f}">')
     for r in results:
         n_fail = sum(1 for e in r.entries if e.status in ("open", "refuted"))
@@ -439,6 +622,6 @@ def default_cache_dir() -> str:
     return str(default_answers_dir())
 
 
-__all__ = ["WorkItem", "plan", "shard", "run", "junit", "merge", "results_from_json",
+__all__ = ["WorkItem", "RunInfo", "worker_count", "plan", "shard", "run", "junit", "merge", "results_from_json",
            "changed_targets", "to_json_doc", "default_cache_dir", "parse_shard",
            "plan_record", "merged_plan"]

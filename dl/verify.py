@@ -19,6 +19,7 @@ from dl.pipeline.locate import (  # noqa: F401  (public names of dl.verify)
     all_models, bundled_place, load_proof_module, looked_for, places, project_root,
     resolve_target,
 )
+from dl.pipeline.isolate import describe_exception
 from dl.pipeline.results import EntryResult, FileResult  # noqa: F401
 from dl.pipeline.verdict import RECHECK, problem_text, verdict
 from dl.tactics.auto import auto
@@ -87,6 +88,17 @@ def verify_entry(entry: Entry, script: ProofScript | None = None, method: str = 
     except TacticFailed as exc:
         return EntryResult(entry.name, "error", time.perf_counter() - start,
                            f"the proof script stopped: {exc}", session.obligations, method,
+                           session, index=index, problem=problem_text(problem))
+    except (Exception, SystemExit) as exc:
+        if script is None:
+            raise                       # dl's own (auto): an internal error, not the entry's
+        # the user's code raised (a KeyError, a failing assert, sys.exit): its entry is an
+        # error naming the script's line, and the other entries are still verified
+        why, internal = describe_exception(exc)
+        if internal:
+            raise
+        return EntryResult(entry.name, "error", time.perf_counter() - start,
+                           f"the proof script stopped: {why}", session.obligations, method,
                            session, index=index, problem=problem_text(problem))
     return verdict(entry.name, problem, session, time.perf_counter() - start, method, index)
 

@@ -366,6 +366,8 @@ class _Settings:
     cache = None            # a dl.arith.cache.ProofCache, or None
     dump_dir = None         # a directory to write each question to as SMT-LIB, or None
     asked = 0               # questions sent to z3 in this process (for tests and benchmarks)
+    beat = None             # called before and after each question: a sign of progress for
+    #                         the watchdog of a contained run (dl.pipeline.isolate)
 
 
 settings = _Settings()
@@ -385,6 +387,17 @@ def decide(formula: Formula, timeout: float = DEFAULT_TIMEOUT,
     calibration).  With a proof cache configured, an obligation proved before (same text,
     solver, version, timeout and resource limit, integrity-checked entry) is answered from
     the cache."""
+    beat = settings.beat
+    if beat is not None:
+        beat()
+        try:
+            return _decide(formula, timeout, rlimit)
+        finally:
+            beat()
+    return _decide(formula, timeout, rlimit)
+
+
+def _decide(formula: Formula, timeout: float, rlimit: int | None) -> OracleAnswer:
     start = time.perf_counter()
     limit, cap = budget(timeout)
     if rlimit is not None:

@@ -50,7 +50,9 @@ def render_file(result: FileResult, outline: bool = True) -> str:
     return "\n".join(lines)
 
 
-def summary(results: list[FileResult]) -> str:
+def summary(results: list[FileResult], wall: float | None = None, workers: int = 1) -> str:
+    """One line: the counts per status and the time — the sum of the entries' times, and with
+    several worker processes the wall-clock time too (the sum is then more than the run took)."""
     entries = [e for r in results for e in r.entries]
     counts: dict[str, int] = {}
     for e in entries:
@@ -60,11 +62,14 @@ def summary(results: list[FileResult]) -> str:
     if errors:
         parts.append(f"{errors} file(s) with errors")
     total = sum(e.seconds for e in entries)
+    took = f"{total:.2f} s" if workers <= 1 or wall is None else \
+        f"{wall:.2f} s wall clock; {total:.2f} s summed over the entries in {workers} processes"
     return (f"{len(entries)} entr{'y' if len(entries) == 1 else 'ies'} in {len(results)} "
-            f"file(s): {', '.join(parts) or 'nothing to do'} ({total:.2f} s)")
+            f"file(s): {', '.join(parts) or 'nothing to do'} ({took})")
 
 
-def to_json_doc(results: list[FileResult], several: bool = True, plan: dict | None = None) -> dict:
+def to_json_doc(results: list[FileResult], several: bool = True, plan: dict | None = None,
+                interrupted: str | None = None) -> dict:
     """The --json report (schema: dl/report/schema/report-v1.json): ``{"schema_version", "files"}``,
     or for a single file ``{"schema_version", "file", "entries"[, "error"]}``; with ``plan``
     (what :func:`dl.gate.plan_record` says about the whole plan and this shard of it) also
@@ -72,14 +77,17 @@ def to_json_doc(results: list[FileResult], several: bool = True, plan: dict | No
     head = {"schema_version": SCHEMA_VERSION}
     if plan is not None:
         head["plan"] = plan
+    if interrupted:         # the run was stopped by this signal: a partial report
+        head["interrupted"] = interrupted
     if several:
         return {**head, "files": [r.as_json() for r in results]}
     return {**head, **results[0].as_json()}
 
 
-def to_json(results: list[FileResult], several: bool, plan: dict | None = None) -> str:
+def to_json(results: list[FileResult], several: bool, plan: dict | None = None,
+            interrupted: str | None = None) -> str:
     import json                         # only a --json run needs it: not at every start
-    return json.dumps(to_json_doc(results, several, plan), indent=2)
+    return json.dumps(to_json_doc(results, several, plan, interrupted), indent=2)
 
 
 SCHEMA_FILE = f"report-v{SCHEMA_VERSION}.json"
