@@ -202,6 +202,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run one command and return its exit code; never a traceback (an unexpected exception
     is dl's own bug: one line, and ``EXIT_INTERNAL``)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:        # a terminal that cannot show a character gets an escape, not a crash
+            stream.reconfigure(errors="backslashreplace")
+        except (AttributeError, ValueError, OSError):
+            pass
     try:
         return _main(argv)
     except KeyboardInterrupt:
@@ -327,6 +332,11 @@ def cmd_verify(args) -> int:
         print("dl verify: --timeout must be a positive finite number of seconds and --jobs "
               "a positive integer", file=sys.stderr)
         return EXIT_USAGE
+    for option, folder in (("--dump-smt", args.dump_smt), ("--falsify", args.falsify)):
+        problem = _unwritable_folder(folder) if folder else None
+        if problem:
+            print(f"dl verify: {option} {folder}: {problem}", file=sys.stderr)
+            return EXIT_USAGE
     for target in targets:
         model, _ = resolve_target(target)
         if not model.exists():
@@ -405,6 +415,18 @@ def _write_verify_reports(args, results, plan, info) -> int:
     if reports.lost:
         return EXIT_USAGE
     return code
+
+
+def _unwritable_folder(folder: str) -> str | None:
+    """Why files cannot be written into ``folder`` (made if missing), or None."""
+    import os
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create the folder: {exc.strerror or exc}"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return "the folder is not writable"
+    return None
 
 
 def version_text() -> str:

@@ -133,6 +133,9 @@ def _configure_oracle(cache_dir: str | None, dump_dir: str | None, recheck: bool
             if info is not None:
                 info.warn(f"the proof cache {cache_dir} cannot be used "
                           f"({exc.strerror or exc}): verifying without it")
+        if cache is not None and info is not None:
+            for note in cache.notes:
+                info.warn(note)
     z3bridge.configure(cache=cache, dump_dir=dump_dir)
 
 
@@ -309,10 +312,12 @@ def _item_in_child(item: WorkItem, timeout, progress, fallback, falsify_dir, arc
     asked = z3bridge.settings.asked
     result = _run_item(item, timeout, progress, fallback, falsify_dir, archive)
     out = {"entry": _entry_data(result), "asked": z3bridge.settings.asked - asked}
+    if z3bridge.settings.dump_failed:
+        out["dump_failed"] = z3bridge.settings.dump_failed
     if cache is not None:
         out["cache"] = {"rejected": cache.stats.rejected[:20],
                         "n_rejected": len(cache.stats.rejected),
-                        "failed": getattr(cache.stats, "failed", [])[:1]}
+                        "failed": cache.stats.failed[:1]}
     return out
 
 
@@ -350,6 +355,9 @@ def _received(item: WorkItem, outcome, seconds: float, archives: dict,
                            f"sent a malformed result ({type(exc).__name__}: {exc})",
                            index=item.position)
     _cache_notes(value.get("cache"), info)
+    if value.get("dump_failed"):
+        info.warn(f"the SMT-LIB dump could not be written ({value['dump_failed']}): "
+                  f"obligations were not dumped")
     if entry.index != item.position or entry.name != item.entry             or entry.status not in ("proved", "open", "refuted", "error"):
         info.internal_errors += 1
         return EntryResult(item.entry, "error", seconds, "internal error: the proof process "

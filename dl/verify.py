@@ -178,6 +178,41 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     return res
 
 
+#: the largest input file read (the largest model here is 30 KB)
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+
+
+def read_input(path: Path | str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes; anything else is an
+    ``OSError`` with a message: a FIFO would hang the run, ``/dev/zero`` (or a ``.kyx``
+    symlink to it) would read until memory runs out."""
+    import os
+    import stat
+    import errno
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise OSError(errno.EISDIR, "a directory, not a .kyx file")
+        if not stat.S_ISREG(st.st_mode):
+            raise OSError(errno.EINVAL, "not a regular file (a device, FIFO or socket)")
+        if st.st_size > limit:
+            raise OSError(errno.EFBIG, f"the file has {st.st_size:,} bytes; dl reads at most "
+                                       f"{limit:,}")
+        chunks, total = [], 0
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            total += len(chunk)
+            if total > limit:
+                raise OSError(errno.EFBIG, f"the file grew past {limit:,} bytes while read")
+            chunks.append(chunk)
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
+
+
 def read_archive(path: Path | str, contents: dict | None = None):
     """(archive, None) or (None, FileResult with the file's error).
 
@@ -188,7 +223,7 @@ def read_archive(path: Path | str, contents: dict | None = None):
     path = Path(path)
     shown = str(path)
     try:
-        data = path.read_bytes()
+        data = read_input(path)
     except OSError as exc:
         return None, FileResult(shown, [], f"{shown}: cannot read: {exc.strerror or exc}")
     if contents is not None:
@@ -288,11 +323,14 @@ def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: i
     if outcome.trace is None:
         result.message += f" ({outcome.message})"
         return
-    directory.mkdir(parents=True, exist_ok=True)
     slug = "".join(c if c.isalnum() else "_" for c in entry.name)[:60] or f"entry{index}"
     path = directory / f"{slug}.trace.json"
-    outcome.trace.save(path)
-    replay = f"trace saved to {path} (replay: dl simulate --replay {path})"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        outcome.trace.save(path)
+        replay = f"trace saved to {path} (replay: dl simulate --replay {path})"
+    except OSError as exc:       # the evidence is lost, the verdict is not
+        replay = f"the trace could not be saved to {path}: {exc.strerror or exc}"
     if not outcome.certified:
         # a violation seen in floating point only: evidence, never a verdict
         result.message += f" ({outcome.message}; {replay})"

@@ -180,10 +180,18 @@ def test_an_entry_with_an_input_error_is_an_error_and_the_others_are_verified(
     entries[bad] = _with_error(entries[bad], f"{path}:{3 + 5 * bad}:9: unexpected token")
     arch = SimpleNamespace(entries=tuple(entries), shared_definitions=(), filename=str(path))
     monkeypatch.setattr(dl.verify, "parse_archive", lambda text, filename="": arch)
-    attempted = []
+    # each entry is proved in a child process of its own (dl.pipeline.isolate): attempts
+    # are counted in a file, which the children share with this process
+    attempts = tmp_path / "attempts"
     real_auto = dl.verify.auto
-    monkeypatch.setattr(dl.verify, "auto", lambda s: (attempted.append(s), real_auto(s)))
+
+    def counted(s):
+        with open(attempts, "a") as fh:
+            fh.write("attempt\n")
+        return real_auto(s)
+    monkeypatch.setattr(dl.verify, "auto", counted)
     results = gate.run(*gate.plan([str(path)]))
+    attempted = attempts.read_text().splitlines() if attempts.exists() else []
     got = results[0].entries
     assert got[bad].status == "error" and got[bad].input_error
     assert f"{3 + 5 * bad}:9: unexpected token" in got[bad].message

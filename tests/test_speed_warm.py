@@ -294,8 +294,9 @@ def test_the_schedule_is_restored_when_the_run_fails(tmp_path, monkeypatch, defa
     before = gc.get_threshold()
 
     def boom(*args, **kwargs):
-        raise RuntimeError("a proof script that does not import")
-    monkeypatch.setattr(gate, "_run_item", boom)
+        # (a proof script's failure ends only its entry: tests/test_gate_user_code.py)
+        raise RuntimeError("the run itself fails")
+    monkeypatch.setattr(gate, "_run_contained", boom)
     with pytest.raises(RuntimeError):
         gate.run(*gate.plan([str(path)]))
     assert gc.get_threshold() == before

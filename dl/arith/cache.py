@@ -74,16 +74,21 @@ class CacheStats:
     stored: int
     rejected: list[str]               # files that failed the integrity check
 
+    failed: list[str]                 # why an answer could not be stored (the first only)
+
     def __init__(self, hits: int = 0, misses: int = 0, stored: int = 0,
                  rejected: list[str] | None = None) -> None:
         self.hits = hits
         self.misses = misses
         self.stored = stored
         self.rejected = [] if rejected is None else rejected
+        self.failed = []
 
 
-def load_user_key(home: Path | None = None) -> bytes:
-    """The user's HMAC key (made on first use, 0600 in a 0700 folder)."""
+def load_user_key(home: Path | None = None, notes: list[str] | None = None) -> bytes:
+    """The user's HMAC key (made on first use, 0600 in a 0700 folder).  ``notes`` receives a
+    warning when an existing key file is replaced (damaged, or others could read or write it:
+    the answers stored under it are then re-proved)."""
     home = home or user_cache_home()
     home.mkdir(mode=0o700, parents=True, exist_ok=True)
     try:
@@ -96,6 +101,10 @@ def load_user_key(home: Path | None = None) -> bytes:
         return key
     # no key, a damaged one, or one that others can read or write: a fresh key (old entries
     # then fail their check and are re-proved)
+    if notes is not None and os.path.lexists(path):
+        notes.append(f"the proof cache key {path} was damaged, not yours, or readable or "
+                     f"writable by others: replaced by a fresh key (the answers stored under "
+                     f"the old one are re-proved)")
     key = secrets.token_bytes(32)
     tmp = home / f"key.{os.getpid()}.tmp"
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
@@ -129,15 +138,30 @@ def _read_key(path: Path) -> bytes | None:
     return None
 
 
+#: an entry is a few hundred bytes; anything far larger is not one of ours
+MAX_ENTRY_BYTES = 1 << 20
+
+_OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
+
+
 def _read_bytes(path: str) -> bytes:
     """The file's bytes by ``os.open``/``os.read``: ``open()`` adds a buffered reader, an
     ``isatty`` and two ``fstat`` calls, about 60 against 21 us per entry measured (a warm
-    ``--all`` reads 1,129 entries)."""
-    fd = os.open(path, os.O_RDONLY)
+    ``--all`` reads 1,129 entries).  Only a regular file of at most ``MAX_ENTRY_BYTES`` is
+    read (opened without blocking: a FIFO put in the cache must not hang the run; a symlink
+    to /dev/zero must not fill the memory): anything else raises ``OSError``."""
+    fd = os.open(path, _OPEN_FLAGS)
     try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_ENTRY_BYTES:
+            raise OSError(f"{path}: not a cache entry (not a regular file, or too large)")
         chunks = [os.read(fd, 1 << 16)]
+        total = len(chunks[0])
         while chunks[-1]:
             chunks.append(os.read(fd, 1 << 16))
+            total += len(chunks[-1])
+            if total > MAX_ENTRY_BYTES:
+                raise OSError(f"{path}: not a cache entry (too large)")
     finally:
         os.close(fd)
     return b"".join(chunks)
@@ -155,7 +179,9 @@ class ProofCache:
         self._dirname = os.fspath(self.dir)
         self.read = read
         self.stats = CacheStats()
-        self._key = key if key is not None else load_user_key()
+        self.notes: list[str] = []          # warnings for the user (a replaced key)
+        self._key = key if key is not None else load_user_key(notes=self.notes)
+        self._writable = True
 
     @staticmethod
     def key_for(text: str, solver: str, version: str, timeout: float, **budget) -> str:
@@ -219,9 +245,23 @@ class ProofCache:
                        "counterexample": dict(counterexample or {}),
                        "seconds": round(seconds, 6)})
         record["mac"] = self._mac(record)
+        if not self._writable:
+            return
         path = self._path(key)
-        path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(record, indent=1))
-        os.replace(tmp, path)          # atomic: a reader sees the old or the new file
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp.write_text(json.dumps(record, indent=1))
+            os.replace(tmp, path)          # atomic: a reader sees the old or the new file
+        except OSError as exc:
+            # a read-only, full or foreign cache folder, a directory where the entry goes:
+            # the answer is still the answer; only keeping it failed (said once, then no
+            # more attempts in this process)
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+            self._writable = False
+            self.stats.failed.append(f"{exc.strerror or exc}: {exc.filename or path}")
+            return
         self.stats.stored += 1

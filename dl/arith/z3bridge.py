@@ -366,6 +366,7 @@ class _Settings:
     cache = None            # a dl.arith.cache.ProofCache, or None
     dump_dir = None         # a directory to write each question to as SMT-LIB, or None
     asked = 0               # questions sent to z3 in this process (for tests and benchmarks)
+    dump_failed = ""        # why writing the SMT-LIB dump failed (then it is off)
     beat = None             # called before and after each question: a sign of progress for
     #                         the watchdog of a contained run (dl.pipeline.isolate)
 
@@ -449,12 +450,22 @@ def _dump(query: _Query, text: str, rlimit: int, cap: float) -> None:
     import hashlib
     from pathlib import Path
     d = Path(settings.dump_dir)
-    d.mkdir(parents=True, exist_ok=True)
     name = hashlib.sha256(text.encode()).hexdigest()[:16]
     header = (f"; dl obligation (validity of the formula below = unsat of this problem)\n"
               f"; {text}\n(set-option :rlimit {rlimit})\n"
               f"(set-option :timeout {max(1, int(cap * 1000))})\n")
-    (d / f"{name}.smt2").write_text(header + query.text + "(check-sat)\n")
+    target = d / f"{name}.smt2"
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        target.write_text(header + query.text + "(check-sat)\n")
+    except OSError as exc:
+        # the dump is a copy for the user, not part of the proof: said once, then off
+        settings.dump_failed = f"{exc.strerror or exc}: {exc.filename or target}"
+        settings.dump_dir = None
+        try:
+            target.unlink()
+        except OSError:
+            pass
 
 
 _RLIMIT_COUNT = re.compile(r"[(\s]:rlimit-count\s+(\d+)[\s)]")
@@ -689,7 +700,12 @@ def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: flo
                    f"depends on the machine's load")
         return OracleAnswer("unknown", seconds, f"z3 gave no answer (unknown): {why}",
                             resources=used)
-    return _checked_counterexample(formula, solver.model(), prepared.ctx, query, seconds, used)
+    try:
+        model = solver.model()
+    except z3.Z3Exception as exc:       # "sat" and no model: nothing to check, no answer
+        return OracleAnswer("unknown", seconds, f"z3 answered sat without a model ({exc})",
+                            resources=used)
+    return _checked_counterexample(formula, model, prepared.ctx, query, seconds, used)
 
 
 def _model_values(model, ctx, names) -> dict[str, "z3.ExprRef | str"]:

@@ -34,7 +34,9 @@ _OPS = sorted(
 _OP = re.compile("|".join(re.escape(o) for o in _OPS))
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"[0-9]+(?:\.[0-9]+)?")
-_STRING = re.compile(r'"((?:[^"\\]|\\"|\\(?!"))*)"')
+# runs of plain characters as one repetition: one repetition per character kept a backtracking
+# state per character (a 5 MB entry name took 700 MB); the same strings match
+_STRING = re.compile(r'"((?:[^"\\]+|\\"|\\(?!"))*)"')
 # KeYmaera X's blanks are exactly these four (DLParser.DLWhitespace).  Python's \s also matches
 # characters an editor shows as something else: U+1680 OGHAM SPACE MARK is drawn as a dash, so
 # "<U+1680>2 > 1" was proved while the file showed "-2 > 1" (found by the red team); any other

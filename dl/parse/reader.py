@@ -47,6 +47,9 @@ _LIBRARY = ("kyx", "math")
 # dataclass's methods costs about a millisecond per class at import, on every ``dl`` start,
 # and nothing compares, prints or copies these.
 
+#: the longest entry name read (KeYmaera X's names are a few words)
+MAX_NAME = 1000
+
 class _RawDef:
     __slots__ = ("kind", "name", "params", "tok", "rule", "span")
 
@@ -303,6 +306,12 @@ class _Reader:
             self.advance()
             self.advance()
         name_tok = self.string(f"the name of the {kind_tok.value}")
+        if len(name_tok.value) > MAX_NAME:
+            # every report repeats the name (text, JSON, JUnit, escaped): a 5 MB name cost
+            # 700 MB; the entry is an error under a shortened name
+            self._name = name_tok.value[:60] + "…"
+            raise self.error(name_tok, f"the entry's name is {len(name_tok.value):,} "
+                                       f"characters long (at most {MAX_NAME:,})")
         self._name = name_tok.value
         self.optional_dot()
         raw = _RawEntry(kind_tok.value, name_tok.value, kind_tok, index)

@@ -25,8 +25,10 @@ validated interval arithmetic; it is a counterexample ("certified") only when th
 postcondition is false on the whole enclosure.  Otherwise it is reported as "a simulated run
 violates the postcondition; not certified".
 
-exit status: 0 no violation found, 1 a certified violation, 3 a float-only (uncertified)
-violation, 2 usage or parse error.
+exit status: 0 no violation found, 1 a certified violation (and nothing else), 3 a
+float-only (uncertified) violation, 2 usage, parse or trace errors and models the simulator
+cannot run (a number too large for floating point), 4 an internal error of dl, 130/143
+interrupted.
 """
 
 
@@ -70,6 +72,16 @@ def _fmt(v: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    try:
+        return _run(args)
+    except OverflowError as exc:
+        # a literal such as 10...0 (400 digits) has no float: the simulator cannot run the
+        # entry (dl verify, in exact arithmetic, can) — never a violation
+        return _err(f"{args.target}: cannot simulate: a number in the model is too large for "
+                    f"floating point ({exc})")
+
+
+def _run(args: argparse.Namespace) -> int:
     from dl.parse import ParseError, parse_archive
     from dl.sim.certify import NOT_CERTIFIED, certify_trace
     from dl.sim.simulate import Trace, Unsupported, replay_trace, simulate
@@ -116,6 +128,10 @@ def run(args: argparse.Namespace) -> int:
                 rep = replay_trace(problem, trace)
             except Unsupported as exc:
                 return _err(f"{where}: cannot simulate: {exc}")
+            except (ValueError, TypeError, KeyError, IndexError, AttributeError) as exc:
+                # JSON that reads as a trace but is not a run of this entry
+                return _err(f"{args.replay}:1:1: the trace does not fit the entry "
+                            f"({type(exc).__name__}: {exc})")
             print(f"  {shown(entry.name)}")
             print(f"    replay of {args.replay}: {rep.message}")
             print(f"    {len(rep.trace.points)} states, end time {rep.trace.duration:.6g}, "
@@ -160,7 +176,10 @@ def run(args: argparse.Namespace) -> int:
             out = Path(args.trace) if args.trace else _default_trace_path(path, entry.name,
                                                                            len(entries))
             cx.meta.update({"file": str(path), "entry": entry.name})
-            cx.save(out)
+            try:
+                cx.save(out)
+            except OSError as exc:
+                return _err(f"{out}: cannot write the trace: {exc.strerror or exc}")
             end = cx.end_state
             if cert.certified:
                 status = EXIT_VIOLATION
