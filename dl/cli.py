@@ -483,16 +483,17 @@ def cmd_report(args) -> int:
     except ValueError as exc:
         print(f"dl report merge: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    from dl.report.output import Reports
+    reports = Reports("dl report merge")
     text = json.dumps(gate.to_json_doc(results, plan), indent=2)
     if args.output:
-        with open(args.output, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
+        reports.file(args.output, text + "\n", "merged JSON report")
     else:
-        print(text)
+        reports.out(text, report=True)
     if args.junit:
-        with open(args.junit, "w", encoding="utf-8") as fh:
-            fh.write(gate.junit(results))
-    return exit_code(results)
+        reports.file(args.junit, gate.junit(results), "JUnit report")
+    code = exit_code(results)
+    return EXIT_USAGE if reports.lost else code
 
 
 def cmd_export(args) -> int:
@@ -505,12 +506,13 @@ def cmd_export(args) -> int:
     except ValueError as exc:
         print(f"dl export: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    from dl.report.output import Reports
+    reports = Reports("dl export")
     if args.output:
-        with open(args.output, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        reports.file(args.output, text, "archive")
     else:
-        sys.stdout.write(text)
-    return EXIT_PROVED
+        reports.out(text.rstrip("\n"), report=True)
+    return EXIT_USAGE if reports.lost else EXIT_PROVED
 
 
 if __name__ == "__main__":

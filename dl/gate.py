@@ -407,9 +407,11 @@ def _cache_notes(cache: dict | None, info: RunInfo) -> None:
     if not cache:
         return
     for failed in cache.get("failed", []):
-        info.warn(f"the proof cache could not be written ({failed}): answers of this run "
-                  f"are not kept")
-    if cache.get("n_rejected"):
+        if not any(w.startswith("the proof cache could not be written") for w in info.warnings):
+            info.warn(f"the proof cache could not be written ({failed}): answers of this "
+                      f"run are not kept")
+    if cache.get("n_rejected") and not any(w.startswith("proof cache entries failed")
+                                           for w in info.warnings):
         info.warn(f"proof cache entries failed their integrity check and were ignored "
                   f"(re-proved by z3), e.g. {cache['rejected'][0]}")
 

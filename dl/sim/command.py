@@ -122,7 +122,8 @@ def _run(args: argparse.Namespace) -> int:
         if args.replay:
             try:
                 trace = Trace.load(args.replay)
-            except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
+            except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError,
+                    json.JSONDecodeError) as exc:
                 return _err(f"{args.replay}:1:1: cannot read the trace: {exc}")
             try:
                 rep = replay_trace(problem, trace)
