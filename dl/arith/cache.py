@@ -108,8 +108,15 @@ def load_user_key(home: Path | None = None, notes: list[str] | None = None) -> b
     key = secrets.token_bytes(32)
     tmp = home / f"key.{os.getpid()}.tmp"
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(key.hex())
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(key.hex())
+    except OSError:                   # a full disk: no half-written key left behind
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
     try:
         os.link(tmp, path)            # first writer wins when several runs start at once
         os.unlink(tmp)

@@ -297,7 +297,7 @@ def run_contained(tasks: list, work: Callable, jobs: int, stall: float,
                     if got:
                         child.exited = status
                 if child.exited is not None and child.open:
-                    _read(child, selector, final=True)
+                    _read(child, selector)
                 if child.exited is not None or now - child.last > stall:
                     outcome = _finish(child, selector, stall, now - child.last > stall
                                       and child.exited is None)
@@ -362,7 +362,7 @@ def _drain(fd: int) -> None:
         pass
 
 
-def _read(child: _Running, selector, final: bool = False) -> None:
+def _read(child: _Running, selector) -> None:
     """Read what the child sent; a beat renews its deadline, a result is kept."""
     while child.open:
         try:
@@ -394,8 +394,6 @@ def _read(child: _Running, selector, final: bool = False) -> None:
                 message = None
             if isinstance(message, dict) and ("result" in message or "failed" in message):
                 child.result = message
-        if final:
-            continue
 
 
 def _reap(child: _Running, selector) -> None:
@@ -422,7 +420,8 @@ def _finish(child: _Running, selector, stall: float, stalled: bool) -> Outcome:
     if stalled:
         return Outcome("failed", message=f"stopped by the watchdog: no progress for "
                                          f"{stall:g} s (no arithmetic question asked or "
-                                         f"answered; the wall-clock cap)")
+                                         f"answered within the wall-clock cap, 50 x "
+                                         f"--timeout, and a margin)")
     status = child.exited
     message = child.result
     if message is not None and "result" in message and os.WIFEXITED(status) \
