@@ -285,8 +285,15 @@ def _run_contained(items, results, jobs, timeout, on_entry, progress, fallback, 
                                    archives, info)
 
     state = isolate.RunState()
-    outcomes = isolate.run_contained([(item.index, item) for item in items], work, workers,
-                                     stall, on_start, on_done, state)
+    # what the parent holds (modules, the plan's archives) moves out of the collector's
+    # sight: a child's collections would otherwise walk it, touching — and so copying — every
+    # page it shares with the parent
+    gc.freeze()
+    try:
+        outcomes = isolate.run_contained([(item.index, item) for item in items], work,
+                                         workers, stall, on_start, on_done, state)
+    finally:
+        gc.unfreeze()
     info.signal = state.signal
     for index, outcome in outcomes.items():
         if index not in results:
