@@ -1,10 +1,12 @@
 """dl — command line of the differential dynamic logic verifier.  Argument parsing only;
 the work is done in ``dl/``.
 
-Exit codes (for CI scripts): 2 if anything is an input error (usage, an unreadable file, a
-file or an entry that does not parse or whose definitions do not expand) — the other entries
-are still verified and reported; else 1 if some entry is open or refuted (or a proof script
-failed); else 0 (every entry proved).
+Exit codes (for CI scripts; README's table has every command): 130/143 interrupted by
+SIGINT/SIGTERM (reports written, marked interrupted); else 4 an internal error of dl (a bug);
+else 2 if anything is an input error (usage, an unreadable file, a file or an entry that does
+not parse or whose definitions do not expand, a report that could not be written) — the other
+entries are still verified and reported; else 1 if some entry is open, refuted or error (a
+proof script that stopped); else 0 (every entry proved).
 """
 from __future__ import annotations
 
@@ -26,6 +28,10 @@ Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives
   dl simulate intermediate --plot p.png   run the model numerically, look for violations
   dl report merge a.json b.json     merge the JSON reports of CI shards
   python -m dl ...                  the same as dl ...
+
+exit status (every command): 0 success, 1 not proved (dl simulate: a certified violation),
+2 usage or input error, 3 dl simulate: a violation seen in floating point only, 4 an internal
+error of dl, 130/143 interrupted (SIGINT/SIGTERM).
 
 A model NAME is looked up in the current project first -- the nearest folder, from the
 working directory up, that has a models/ folder: models/NAME.kyx with proofs/NAME.py -- and

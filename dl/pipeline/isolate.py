@@ -178,16 +178,25 @@ def _child(work: Callable, task, write_fd: int, parent: int) -> None:
 
 
 def _die_with(parent: int) -> None:
-    """Linux: the kernel kills this child when the parent dies (even by SIGKILL)."""
+    """The child ends when the parent dies (even by SIGKILL): on Linux the kernel kills it
+    (``PR_SET_PDEATHSIG``); elsewhere a thread looks for the parent every second."""
     try:
         import ctypes
         libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL) == 0
     except (OSError, AttributeError):
-        pass
+        armed = False
     if os.getppid() != parent:            # the parent died before prctl took effect
         os._exit(70)
+    if not armed:
+        import threading
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(1.0)
+            os._exit(70)
+        threading.Thread(target=watch, name="dl-parent-watch", daemon=True).start()
 
 
 # ───────────────────────────── the parent ─────────────────────────────
