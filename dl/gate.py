@@ -304,7 +304,8 @@ def _import_before_forking(items, archives, falsify_dir) -> None:
     """What the children will need, imported once here: a child's own imports die with it
     (the Bellerophon interpreter and the simulator are imported only when some entry needs
     them)."""
-    import dl.tactics.script  # noqa: F401  (what proof scripts import)
+    if any(item.proof for item in items):
+        import dl.tactics.script  # noqa: F401  (what proof scripts import)
     if any(archive is not None and any(e.tactics for e in archive.entries)
            for archive in archives.values()):
         import dl.tactics.bellerophon  # noqa: F401

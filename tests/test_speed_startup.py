@@ -25,16 +25,33 @@ Problem x >= 0 -> x + 1 > 0 End.
 End.
 """
 
+# each entry is proved in a child process (dl/pipeline/isolate.py): the modules counted are
+# the parent's and those of the child that proved the entry (read at the end of its work)
 PROBE = """
-import io, sys, contextlib
+import io, sys, contextlib, marshal, os, tempfile
 sys.path.insert(0, sys.argv[1])
 import dl.cli as cli
+where = tempfile.mktemp()
+if "verify" in sys.argv[2:]:
+    import dl.gate as gate
+    real = gate._item_in_child
+    def probed(*a, **k):
+        out = real(*a, **k)
+        with open(where, "wb") as fh:
+            fh.write(marshal.dumps(sorted(sys.modules)))
+        return out
+    gate._item_in_child = probed
 out = io.StringIO()
 with contextlib.redirect_stdout(out):
     code = cli.main(sys.argv[2:])
-modules = sorted(sys.modules)       # before the probe's own json
+modules = set(sys.modules)       # before the probe's own json
+if os.path.exists(where):
+    with open(where, "rb") as fh:
+        modules |= set(marshal.loads(fh.read()))
+    os.unlink(where)
+modules.discard("marshal"); modules.discard("tempfile")
 import json
-print(json.dumps({"code": code, "out": out.getvalue(), "modules": modules}))
+print(json.dumps({"code": code, "out": out.getvalue(), "modules": sorted(modules)}))
 """
 
 # never imported by `dl verify -q --no-cache` of the trivial file (a module or its package)

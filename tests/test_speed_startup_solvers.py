@@ -24,18 +24,34 @@ End.
 """
 
 # counts the contexts z3bridge makes during a `dl verify` and the threads alive at its end
+# the entry is proved in a child process (dl/pipeline/isolate.py): the child reports what it
+# made, at the end of its work, through a file
 PROBE = """
-import io, json, sys, contextlib, threading
+import io, json, os, sys, contextlib, tempfile, threading
 sys.path.insert(0, sys.argv[1])
 from dl.arith import z3bridge
 made = []
 real = z3bridge._fresh_solver
 z3bridge._fresh_solver = lambda *a: made.append(1) or real(*a)
 import dl.cli as cli
+import dl.gate as gate
+where = tempfile.mktemp()
+work = gate._item_in_child
+def probed(*a, **k):
+    out = work(*a, **k)
+    with open(where, "w") as fh:
+        json.dump({"contexts": len(made),
+                   "threads": [t.name for t in threading.enumerate()]}, fh)
+    return out
+gate._item_in_child = probed
 with contextlib.redirect_stdout(io.StringIO()) as out:
     code = cli.main(sys.argv[2:])
-print(json.dumps({"code": code, "out": out.getvalue(), "contexts": len(made),
-                  "threads": [t.name for t in threading.enumerate()]}))
+with open(where) as fh:
+    child = json.load(fh)
+os.unlink(where)
+print(json.dumps({"code": code, "out": out.getvalue(), "contexts": len(made) + child["contexts"],
+                  "threads": sorted({t.name for t in threading.enumerate()}
+                                    | set(child["threads"]))}))
 """
 
 

@@ -6,12 +6,14 @@ raise anything, kill itself, hang.  In the gate's own process any of these ended
 with exit code 0 and no report).  In a child, whatever the script does ends at most the child;
 the parent sees a result on the pipe, or none, and the child's exit status, and says which.
 
-The protocol (one pipe per child, lines of JSON from child to parent):
+The protocol (one pipe per child, from child to parent):
 
-* ``{"beat": 1}`` — a sign of progress: the oracle is about to ask, or has answered, a
+* ``.`` — a beat, a sign of progress: the oracle is about to ask, or has answered, a
   question (:func:`dl.arith.z3bridge.decide` calls :data:`dl.arith.z3bridge.settings.beat`);
-* ``{"result": ...}`` — the work's outcome (plain data: the parent never unpickles anything
-  the user's code could have made), then the child exits with status 0.
+* ``R``, a 4-byte length, then ``{"result": ...}`` (or ``{"failed": ...}``) in ``marshal``
+  form — the work's outcome, plain data (dicts, lists, strings, numbers: the parent never
+  unpickles anything the user's code could have made, and ``marshal`` is built in, where
+  ``json`` would cost every ``dl verify`` its import) — then the child exits with status 0.
 
 The parent (:func:`run_contained`) runs up to ``jobs`` children at once and
 
@@ -36,13 +38,11 @@ rights and could as well edit dl's files (docs/ci.md says so).
 """
 from __future__ import annotations
 
-import json
+import marshal
 import os
-import selectors
 import signal
 import sys
 import time
-import traceback
 from collections import deque
 from pathlib import Path
 from typing import Callable
@@ -99,6 +99,7 @@ def describe_exception(exc: BaseException) -> tuple[str, bool]:
     """``(message, internal)``: the exception with the place in the user's code where it
     happened (``file:line: Type: text``), or, when no frame of the traceback is outside dl and
     the Python installation, dl's own deepest frame and ``internal`` True (a bug of dl)."""
+    import traceback                  # only when something failed: not at every start
     text = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
     if isinstance(exc, SystemExit):
         text = f"the proof script called sys.exit({exc.code!r})"
@@ -155,14 +156,15 @@ def _child(work: Callable, task, write_fd: int, parent: int) -> None:
         from dl.arith import z3bridge
 
         def beat() -> None:
-            os.write(write_fd, b'{"beat": 1}\n')
+            os.write(write_fd, b".")
         z3bridge.settings.beat = beat
         try:
             message = {"result": work(task)}
         except BaseException as exc:  # noqa: BLE001 - this is what containment is for
             text, internal = describe_exception(exc)
             message = {"failed": text, "internal": internal}
-        data = (json.dumps(message) + "\n").encode("utf-8")
+        body = marshal.dumps(message)
+        data = b"R" + len(body).to_bytes(4, "big") + body
         view = memoryview(data)
         while view:
             view = view[os.write(write_fd, view):]
@@ -266,6 +268,7 @@ def run_contained(tasks: list, work: Callable, jobs: int, stall: float,
     at most ``jobs`` at once, in order.  ``work`` returns JSON-able data.  Returns ``{key:
     Outcome}`` for every key.  ``stall``: seconds without a sign of progress after which a
     child is killed.  ``on_start(key)`` / ``on_done(key, outcome)`` are called in the parent."""
+    import selectors                  # only a run needs it: not at every start
     state = state if state is not None else RunState()
     outcomes: dict = {}
     pending = deque(tasks)
@@ -392,17 +395,36 @@ def _read(child: _Running, selector) -> None:
             child.buffer.clear()
             child.result = {"failed": f"the proof process sent more than {MAX_MESSAGE} bytes"}
             continue
-        *lines, rest = child.buffer.split(b"\n")
-        child.buffer = bytearray(rest)
-        for line in lines:
-            if line.startswith(b'{"beat"'):
-                continue
-            try:
-                message = json.loads(line)
-            except ValueError:
-                message = None
-            if isinstance(message, dict) and ("result" in message or "failed" in message):
-                child.result = message
+        _parse_frames(child)
+
+
+def _parse_frames(child: _Running) -> None:
+    """Beats and the result out of the child's bytes (a frame may arrive in pieces)."""
+    buf = child.buffer
+    at = 0
+    while at < len(buf):
+        if buf[at:at + 1] == b".":
+            at += 1
+            continue
+        if buf[at:at + 1] != b"R":
+            child.result = {"failed": "the proof process sent something that is not a result"}
+            at = len(buf)
+            break
+        if len(buf) < at + 5:
+            break
+        size = int.from_bytes(buf[at + 1:at + 5], "big")
+        if len(buf) < at + 5 + size:
+            break
+        try:
+            message = marshal.loads(bytes(buf[at + 5:at + 5 + size]))
+        except (ValueError, EOFError, TypeError):
+            message = None
+        if isinstance(message, dict) and ("result" in message or "failed" in message):
+            child.result = message
+        else:
+            child.result = {"failed": "the proof process sent a malformed result"}
+        at += 5 + size
+    del buf[:at]
 
 
 def _reap(child: _Running, selector) -> None:
