@@ -309,3 +309,22 @@ def test_the_jobs_summary_does_not_present_summed_time_as_wall_time():
     line = summary(results, wall=3.2, workers=2)
     assert "3.20 s wall clock" in line and "6.00 s summed over the entries in 2 processes" in line
     assert summary(results) .endswith("(6.00 s)")
+
+
+@pytest.mark.parametrize("command", ["simulate", "explain"])
+def test_the_other_commands_refuse_a_fifo_too(tmp_path, command):
+    target = tmp_path / "m.kyx"
+    os.mkfifo(target)
+    proc = _dl(tmp_path, command, str(target))
+    assert proc.returncode == 2
+    assert "not a regular file" in proc.stderr
+
+
+def test_a_replay_trace_that_is_a_fifo_is_refused(tmp_path):
+    model = tmp_path / "m.kyx"
+    model.write_text(TRUE.format(name="t").replace("x = 1 -> x > 0",
+                                                   "x = 0 -> [x := x + 1;] x >= 0"))
+    os.mkfifo(tmp_path / "t.json")
+    proc = _dl(tmp_path, "simulate", str(model), "--replay", str(tmp_path / "t.json"))
+    assert proc.returncode == 2
+    assert "cannot read the trace" in proc.stderr

@@ -56,7 +56,7 @@ def _format_for(args) -> str:
 
 def run(args) -> int:
     from dl.parse import ParseError, parse_archive
-    from dl.verify import load_proof_module, resolve_target, verify_file
+    from dl.verify import load_proof_module, read_input, resolve_target, verify_file
 
     fmt = _format_for(args)
     model, proof = resolve_target(args.target)
@@ -64,7 +64,7 @@ def run(args) -> int:
         print(f"{model}: no such model or file: {args.target}", file=sys.stderr)
         return 2
     try:
-        text = model.read_text(encoding="utf-8-sig")
+        text = read_input(model).decode("utf-8-sig")     # regular files only, size-limited
     except (OSError, UnicodeDecodeError) as exc:
         print(f"{model}: cannot read: {exc}", file=sys.stderr)
         return 2

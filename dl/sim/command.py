@@ -85,16 +85,18 @@ def _run(args: argparse.Namespace) -> int:
     from dl.parse import ParseError, parse_archive
     from dl.sim.certify import NOT_CERTIFIED, certify_trace
     from dl.sim.simulate import Trace, Unsupported, replay_trace, simulate
-    from dl.verify import resolve_target
+    from dl.verify import read_input, resolve_target
     from dl.report.text import shown       # a name from the file may hold escapes
 
     if args.runs < 1 or args.steps < 0:
         return _err("dl simulate: --runs must be >= 1 and --steps >= 0")
     path, _ = resolve_target(args.target)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = read_input(path).decode("utf-8")      # regular files only, size-limited
     except OSError as exc:
         return _err(f"{path}:1:1: cannot read: {exc.strerror or exc}")
+    except UnicodeDecodeError as exc:
+        return _err(f"{path}:1:1: not UTF-8 text ({exc.reason})")
     try:
         archive = parse_archive(text, str(path))
     except ParseError as exc:
@@ -121,9 +123,9 @@ def _run(args: argparse.Namespace) -> int:
             return _err(str(exc))
         if args.replay:
             try:
-                trace = Trace.load(args.replay)
+                trace = Trace.from_json(json.loads(read_input(args.replay).decode("utf-8")))
             except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError,
-                    json.JSONDecodeError) as exc:
+                    json.JSONDecodeError, UnicodeDecodeError) as exc:
                 return _err(f"{args.replay}:1:1: cannot read the trace: {exc}")
             try:
                 rep = replay_trace(problem, trace)
