@@ -346,7 +346,7 @@ def _received(item: WorkItem, outcome, seconds: float, archives: dict,
     who = "the proof script" if item.proof else "the proof"
     if outcome.kind == "interrupted":
         return EntryResult(item.entry, "error", seconds, f"not verified: {outcome.message}",
-                           index=item.position)
+                           method=where, index=item.position)
     if outcome.kind == "failed":
         if outcome.internal:
             info.internal_errors += 1
