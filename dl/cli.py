@@ -259,10 +259,12 @@ def _names_a_model(word: str) -> bool:
         return False
     if word.endswith((".kyx", ".kya", ".key")):
         return True
+    if "/" in word or Path(word).exists():     # a path that is not a model: the option's
+        return False                           # value (e.g. an earlier report, overwritten)
     from dl.pipeline.locate import resolve_target
     try:
-        model, _ = resolve_target(word)
-        return model.is_file() and not Path(word).is_dir()
+        model, _ = resolve_target(word)        # a model name dl finds
+        return model.is_file()
     except (OSError, ValueError):
         return False
 

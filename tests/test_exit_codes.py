@@ -153,3 +153,15 @@ def test_an_explicit_value_is_still_a_file(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert cli.main(["verify", "--json=car_brake", "car_brake", "--no-cache", "-q"]) == 0
     assert json.loads((tmp_path / "car_brake").read_text())["entries"][0]["status"] == "proved"
+
+
+def test_an_existing_file_after_json_is_still_the_output(tmp_path, monkeypatch, capsys):
+    """``--json report`` where ``report`` is an earlier report (no model of that name): it is
+    the output file, as before."""
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "car_brake.kyx").write_text(
+        TRUE.format(problem="x = 1 -> x > 0"))
+    (tmp_path / "report").write_text("{}")
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["verify", "--json", "report", "car_brake", "--no-cache", "-q"]) == 0
+    assert json.loads((tmp_path / "report").read_text())["entries"][0]["status"] == "proved"
