@@ -69,6 +69,9 @@ The proof cache holds z3 answers in ~/.cache/dl-verify/answers (or $XDG_CACHE_HO
 or --cache DIR), authenticated by a key that only ever lives in ~/.cache/dl-verify/key;
 --recheck and --no-cache never read it.
 
+--json, --falsify and --changed take an optional value: a model name or .kyx file after one
+of them is a TARGET, not the option's value (write --json=FILE to name a file like a model).
+
 exit status: 130 (Ctrl-C) or 143 (SIGTERM) if the run was interrupted (the reports are still
 written, marked interrupted); else 4 if dl itself failed (an internal error: a bug); else 2
 if any file or entry is an input error (others are still verified) or a report could not be
