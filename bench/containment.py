@@ -6,9 +6,11 @@ machine's load average is printed too (absolute times on a shared machine are no
 
     .venv/bin/python bench/containment.py [REPEAT]
 
-Measured (2 cores shared by eight sessions, load 10-15, 16 entries, median of 3): in-process
-1.2-1.3 s CPU, contained 1.8-2.1 s; 16 empty children 0.07 s.  ``time dl verify --all -q``
-(median of 5): 1.9 s CPU before, 2.3-2.4 s after; ``--no-cache`` 18.9 s before, 18.8 s after.
+Measured (2 cores shared by eight sessions, load 6-15, 16 entries): in-process 1.2-1.3 s
+CPU, contained 1.6-2.1 s; 16 empty children 0.07-0.14 s.  ``time dl verify --all -q``, warm,
+median of 5 interleaved runs, against main with every other branch of the day merged: 3.50 s
+wall / 2.30 s CPU before, 3.90 s / 2.55 s after; ``--no-cache`` (one run each): 18.9 s CPU
+before, 18.8 s after; ``--jobs 2`` warm: 2.6 s CPU before, 2.8 s after.
 """
 from __future__ import annotations
 
