@@ -40,7 +40,10 @@ SCRIPTS = {
                          "a.py:2: BaseException: odd"),
     "sigkill_self": ("import os, signal\n\ndef prove(session):\n"
                      "    os.kill(os.getpid(), signal.SIGKILL)\n", "killed by SIGKILL"),
-    "sigsegv_self": ("import os, signal\n\ndef prove(session):\n"
+    # (pytest's faulthandler, inherited, would print the child's stack: off, to keep the
+    # test's output clean)
+    "sigsegv_self": ("import faulthandler, os, signal\n\ndef prove(session):\n"
+                     "    faulthandler.disable()\n"
                      "    os.kill(os.getpid(), signal.SIGSEGV)\n", "killed by SIGSEGV"),
     "sigint_self": ("import os, signal\n\ndef prove(session):\n"
                     "    os.kill(os.getpid(), signal.SIGINT)\n", "killed by SIGINT"),
