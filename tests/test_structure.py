@@ -74,6 +74,9 @@ def test_kernel_parser_oracle_and_tactics_never_import_the_pipeline():
     ("dl.pipeline.locate", ("dl.pipeline.results", "dl.pipeline.verdict", "dl.verify",
                             "dl.gate", "dl.report", "dl.cli", "dl.tactics", "dl.kernel")),
     ("dl.pipeline.results", ("dl.pipeline.verdict", "dl.verify", "dl.gate", "dl.report", "dl.cli")),
+    # containment runs any work; it knows nothing of proofs, verdicts or reports
+    ("dl.pipeline.isolate", ("dl.pipeline.verdict", "dl.pipeline.results", "dl.verify",
+                             "dl.gate", "dl.report", "dl.cli", "dl.tactics", "dl.kernel")),
     ("dl.pipeline.verdict", ("dl.verify", "dl.gate", "dl.report", "dl.cli", "dl.tactics.auto",
                              "dl.tactics.bellerophon")),
     ("dl.pipeline.reads", ("dl.pipeline.results", "dl.pipeline.verdict", "dl.verify",
