@@ -265,7 +265,8 @@ def run_contained(tasks: list, work: Callable, jobs: int, stall: float,
                   on_start: Callable | None = None, on_done: Callable | None = None,
                   state: RunState | None = None) -> dict:
     """Run ``work(task)`` for every ``(key, task)`` in ``tasks``, each in its own forked child,
-    at most ``jobs`` at once, in order.  ``work`` returns JSON-able data.  Returns ``{key:
+    at most ``jobs`` at once, in order.  ``work`` returns plain data (what ``marshal`` writes:
+dicts, lists, strings, numbers).  Returns ``{key:
     Outcome}`` for every key.  ``stall``: seconds without a sign of progress after which a
     child is killed.  ``on_start(key)`` / ``on_done(key, outcome)`` are called in the parent."""
     import selectors                  # only a run needs it: not at every start
@@ -305,7 +306,10 @@ def run_contained(tasks: list, work: Callable, jobs: int, stall: float,
             now = time.monotonic()
             for child in list(running.values()):
                 if child.exited is None:
-                    got, status = os.waitpid(child.pid, os.WNOHANG)
+                    try:
+                        got, status = os.waitpid(child.pid, os.WNOHANG)
+                    except ChildProcessError:       # reaped elsewhere: its status is lost
+                        got, status = child.pid, 255 << 8
                     if got:
                         child.exited = status
                 if child.exited is not None and child.open:
