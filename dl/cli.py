@@ -1,10 +1,12 @@
 """dl — command line of the differential dynamic logic verifier.  Argument parsing only;
 the work is done in ``dl/``.
 
-Exit codes (for CI scripts): 2 if anything is an input error (usage, an unreadable file, a
-file or an entry that does not parse or whose definitions do not expand) — the other entries
-are still verified and reported; else 1 if some entry is open or refuted (or a proof script
-failed); else 0 (every entry proved).
+Exit codes (for CI scripts; README's table has every command): 130/143 interrupted by
+SIGINT/SIGTERM (reports written, marked interrupted); else 4 an internal error of dl (a bug);
+else 2 if anything is an input error (usage, an unreadable file, a file or an entry that does
+not parse or whose definitions do not expand, a report that could not be written) — the other
+entries are still verified and reported; else 1 if some entry is open, refuted or error (a
+proof script that stopped); else 0 (every entry proved).
 """
 from __future__ import annotations
 
@@ -12,6 +14,8 @@ import argparse
 import sys
 
 EXIT_PROVED, EXIT_NOT_PROVED, EXIT_USAGE = 0, 1, 2
+EXIT_INTERNAL = 4                     # a bug of dl itself (an unexpected exception)
+EXIT_INTERRUPTED = 128                # + the signal: 130 for SIGINT (Ctrl-C), 143 for SIGTERM
 
 DESCRIPTION = """\
 Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives.
@@ -24,6 +28,10 @@ Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives
   dl simulate intermediate --plot p.png   run the model numerically, look for violations
   dl report merge a.json b.json     merge the JSON reports of CI shards
   python -m dl ...                  the same as dl ...
+
+exit status (every command): 0 success, 1 not proved (dl simulate: a certified violation),
+2 usage or input error, 3 dl simulate: a violation seen in floating point only, 4 an internal
+error of dl, 130/143 interrupted (SIGINT/SIGTERM).
 
 A model NAME is looked up in the current project first -- the nearest folder, from the
 working directory up, that has a models/ folder: models/NAME.kyx with proofs/NAME.py -- and
@@ -63,8 +71,14 @@ The proof cache holds z3 answers in ~/.cache/dl-verify/answers (or $XDG_CACHE_HO
 or --cache DIR), authenticated by a key that only ever lives in ~/.cache/dl-verify/key;
 --recheck and --no-cache never read it.
 
-exit status: 2 if any file or entry is an input error (others are still verified), else 1
-if something is open/refuted/failed, else 0 (all proved).
+--json, --falsify and --changed take an optional value: a model name or .kyx file after one
+of them is a TARGET, not the option's value (write --json=FILE to name a file like a model).
+
+exit status: 130 (Ctrl-C) or 143 (SIGTERM) if the run was interrupted (the reports are still
+written, marked interrupted); else 4 if dl itself failed (an internal error: a bug); else 2
+if any file or entry is an input error (others are still verified) or a report could not be
+written; else 1 if something is open/refuted/error (a proof script that stopped, crashed or
+hung included); else 0 (all proved).
 """
 
 
@@ -112,6 +126,12 @@ def _explain_arguments(parser: argparse.ArgumentParser) -> None:
     from dl.report import explain_command
     parser.description = explain_command.DESCRIPTION
     explain_command.add_arguments(parser)
+
+
+def _serve_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl import serve
+    parser.description = serve.DESCRIPTION
+    serve.add_arguments(parser)
 
 
 def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -199,6 +219,9 @@ def build_parser() -> argparse.ArgumentParser:
     from dl.chain.command import add_parser as add_chain_parser
     add_chain_parser(sub)
 
+    sub.add_parser("serve", help="a local web app: walk a proof, edit its invariants, re-check",
+                   populate=_serve_arguments)
+
     e = sub.add_parser("export", help="write a self-contained .kyx archive of a model",
                        description="Write models/NAME.kyx with its annotations and, where the "
                                    "proof maps onto KeYmaera X tactics, a Bellerophon tactic.")
@@ -208,9 +231,77 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    """Run one command and return its exit code; never a traceback (an unexpected exception
+    is dl's own bug: one line, and ``EXIT_INTERNAL``)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:        # a terminal that cannot show a character gets an escape, not a crash
+            stream.reconfigure(errors="backslashreplace")
+        except (AttributeError, ValueError, OSError):
+            pass
     try:
-        args = parser.parse_args(argv)
+        return _main(argv)
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return EXIT_INTERRUPTED + 2
+    except Exception as exc:  # noqa: BLE001 - the one place a bug becomes an exit code
+        import os
+        import traceback
+        where = traceback.extract_tb(exc.__traceback__)
+        at = f" at {where[-1].filename}:{where[-1].lineno}" if where else ""
+        _err(f"dl: internal error{at}: {type(exc).__name__}: {exc} (a bug of dl; please "
+             f"report it; DL_TRACEBACK=1 shows the traceback)")
+        if os.environ.get("DL_TRACEBACK"):
+            traceback.print_exc()
+        return EXIT_INTERNAL
+
+
+def _err(text: str) -> None:
+    from dl.report.output import err
+    err(text)
+
+
+# options whose value is optional: ``--json car_brake`` must not take the model for a file
+_OPTIONAL_VALUE = {"--json": "-", "--falsify": "dl-traces", "--changed": "HEAD"}
+
+
+def _unswallow(argv: list[str]) -> list[str]:
+    """``dl verify --json NAME``: when NAME is a model (a name dl finds, or a ``.kyx`` path)
+    and not a JSON file, it is a target and the option takes its default (``--json=NAME``
+    still means a file)."""
+    if not argv or argv[0] != "verify":
+        return argv
+    out = list(argv)
+    for i in range(len(out) - 1):
+        opt, word = out[i], out[i + 1]
+        if opt in _OPTIONAL_VALUE and not word.startswith("-") and _names_a_model(word):
+            out[i] = f"{opt}={_OPTIONAL_VALUE[opt]}"
+    return out
+
+
+def _names_a_model(word: str) -> bool:
+    from pathlib import Path
+    if word.endswith(".json"):
+        return False
+    if word.endswith((".kyx", ".kya", ".key")):
+        return True
+    if "/" in word or Path(word).exists():     # a path that is not a model: the option's
+        return False                           # value (e.g. an earlier report, overwritten)
+    from dl.pipeline.locate import resolve_target
+    try:
+        model, _ = resolve_target(word)        # a model name dl finds
+        return model.is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def _main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    argv = _unswallow(list(sys.argv[1:] if argv is None else argv))
+    try:
+        args, extra = parser.parse_known_args(argv)
+        if extra:       # the sub-command's own usage, not the top-level one
+            sub = _subparser(parser, getattr(args, "command", None))
+            (sub or parser).error(f"unrecognized arguments: {' '.join(extra)}")
     except SystemExit as exc:          # argparse already printed usage / help
         return EXIT_PROVED if exc.code == 0 else EXIT_USAGE
     if args.command is None:
@@ -231,16 +322,28 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "simulate":
             from dl.sim import command as sim_command
             return sim_command.run(args)
+        if args.command == "serve":
+            from dl import serve
+            return serve.run(args)
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_NOT_PROVED
+        _err("interrupted")
+        return EXIT_INTERRUPTED + 2
     parser.print_help()
     return EXIT_USAGE
 
 
+def _subparser(parser: argparse.ArgumentParser, command: str | None):
+    if command is None:
+        return None
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices.get(command)
+    return None
+
+
 def cmd_verify(args) -> int:
     from dl import gate
-    from dl.report.text import render_file, shown, summary, to_json
+    from dl.report.text import shown
     from dl.pipeline.locate import expand_targets
     from dl.verify import all_models, looked_for, resolve_target
 
@@ -267,10 +370,18 @@ def cmd_verify(args) -> int:
         print("dl verify: name a model or a .kyx file, or use --all (see dl verify --help)",
               file=sys.stderr)
         return EXIT_USAGE
-    if args.timeout <= 0 or args.jobs < 1 or (args.entry_budget is not None
-                                              and args.entry_budget < 1):
-        print("dl verify: --timeout, --jobs and --entry-budget must be positive", file=sys.stderr)
+    if not 0 < args.timeout < float("inf") or args.jobs < 1:     # nan fails both tests
+        print("dl verify: --timeout must be a positive finite number of seconds and --jobs "
+              "a positive integer", file=sys.stderr)
         return EXIT_USAGE
+    if args.entry_budget is not None and args.entry_budget < 1:
+        print("dl verify: --entry-budget must be a positive number of steps", file=sys.stderr)
+        return EXIT_USAGE
+    for option, folder in (("--dump-smt", args.dump_smt), ("--falsify", args.falsify)):
+        problem = _unwritable_folder(folder) if folder else None
+        if problem:
+            print(f"dl verify: {option} {folder}: {problem}", file=sys.stderr)
+            return EXIT_USAGE
     for target in targets:
         model, _ = resolve_target(target)
         if not model.exists():
@@ -295,43 +406,73 @@ def cmd_verify(args) -> int:
         return EXIT_USAGE
 
     to_stdout = args.json == "-"
-    progress = (lambda label: print(f"    … {label}", file=sys.stderr, flush=True)) \
-        if args.progress else None
+    progress = (lambda label: _err(f"    … {label}")) if args.progress else None
 
     def on_entry(i, n, item):
         if not args.quiet and not to_stdout:
-            print(f"[{i + 1}/{n}] {shown(item.model)} #{item.position}: {shown(item.entry)}",
-                  file=sys.stderr,
-                  flush=True)
+            _err(f"[{i + 1}/{n}] {shown(item.model)} #{item.position}: {shown(item.entry)}")
 
     cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())
-    try:
-        results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
-                           cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
-                           progress=progress, fallback=not args.no_fallback,
-                           falsify_dir=args.falsify, recheck=args.recheck,
-                           archives=archives, entry_budget=args.entry_budget)
-    except Exception as exc:  # e.g. a proof script that does not import: report, no traceback
-        print(f"dl verify: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    info = gate.RunInfo()
+    results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
+                       cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
+                       progress=progress, fallback=not args.no_fallback,
+                       falsify_dir=args.falsify, recheck=args.recheck,
+                       archives=archives, info=info,
+                       entry_budget=args.entry_budget)
+    return _write_verify_reports(args, results, plan, info)
+
+
+def _write_verify_reports(args, results, plan, info) -> int:
+    """Every report the user asked for, each on its own (one that cannot be written loses
+    no other), then the exit code."""
+    from dl import gate
+    from dl.pipeline.isolate import signal_name
+    from dl.report.output import Reports
+    from dl.report.text import render_file, summary, to_json
+    reports = Reports("dl verify")
+    for warning in info.warnings:
+        _err(f"dl verify: warning: {warning}")
+    interrupted = signal_name(info.signal) if info.signal else None
+    to_stdout = args.json == "-"
     if not to_stdout:
         for r in results:
-            print(render_file(r, outline=not args.quiet))
-            print()
+            reports.out(render_file(r, outline=not args.quiet) + "\n")
     if args.json:
         text = to_json(results, several=len(results) != 1 or args.all or bool(args.changed),
-                       plan=plan)
+                       plan=plan, interrupted=interrupted)
         if to_stdout:
-            print(text)
+            reports.out(text, report=True)
         else:
-            with open(args.json, "w", encoding="utf-8") as fh:
-                fh.write(text + "\n")
+            reports.file(args.json, text + "\n", "JSON report")
     if args.junit:
-        with open(args.junit, "w", encoding="utf-8") as fh:
-            fh.write(gate.junit(results))
+        reports.file(args.junit, gate.junit(results, interrupted=interrupted), "JUnit report")
     if not to_stdout:
-        print(summary(results))
-    return exit_code(results)
+        line = summary(results, wall=info.wall_seconds, workers=info.workers)
+        reports.out(f"INTERRUPTED ({interrupted}): {line}" if interrupted else line)
+    if interrupted:
+        _err(f"dl verify: interrupted by {interrupted}; the reports show what was verified")
+        return EXIT_INTERRUPTED + info.signal
+    code = exit_code(results)
+    if info.internal_errors:
+        _err(f"dl verify: {info.internal_errors} internal error(s) of dl (see the entries "
+             f"marked 'internal error')")
+        return EXIT_INTERNAL
+    if reports.lost:
+        return EXIT_USAGE
+    return code
+
+
+def _unwritable_folder(folder: str) -> str | None:
+    """Why files cannot be written into ``folder`` (made if missing), or None."""
+    import os
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create the folder: {exc.strerror or exc}"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return "the folder is not writable"
+    return None
 
 
 def version_text() -> str:
@@ -358,7 +499,7 @@ def exit_code(results) -> int:
         from dl.report.text import shown
         for r in results:
             if r.error:
-                print(shown(r.error), file=sys.stderr)
+                _err(shown(r.error))
         return EXIT_USAGE
     if all(e.status == "proved" for r in results for e in r.entries):
         return EXIT_PROVED
@@ -387,16 +528,17 @@ def cmd_report(args) -> int:
     except ValueError as exc:
         print(f"dl report merge: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    from dl.report.output import Reports
+    reports = Reports("dl report merge")
     text = json.dumps(merged, indent=2)
     if args.output:
-        with open(args.output, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
+        reports.file(args.output, text + "\n", "merged JSON report")
     else:
-        print(text)
+        reports.out(text, report=True)
     if args.junit:
-        with open(args.junit, "w", encoding="utf-8") as fh:
-            fh.write(gate.junit(results))
-    return exit_code(results)
+        reports.file(args.junit, gate.junit(results), "JUnit report")
+    code = exit_code(results)
+    return EXIT_USAGE if reports.lost else code
 
 
 def cmd_export(args) -> int:
@@ -409,12 +551,13 @@ def cmd_export(args) -> int:
     except ValueError as exc:
         print(f"dl export: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    from dl.report.output import Reports
+    reports = Reports("dl export")
     if args.output:
-        with open(args.output, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        reports.file(args.output, text, "archive")
     else:
-        sys.stdout.write(text)
-    return EXIT_PROVED
+        reports.out(text.rstrip("\n"), report=True)
+    return EXIT_USAGE if reports.lost else EXIT_PROVED
 
 
 if __name__ == "__main__":
