@@ -225,9 +225,12 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
         cache_dir: str | None = None, dump_dir: str | None = None, on_entry=None,
         progress=None, fallback: bool = True,
         falsify_dir: str | None = None, recheck: bool = False,
-        archives: dict | None = None, info: RunInfo | None = None) -> list[FileResult]:
+        archives: dict | None = None, info: RunInfo | None = None,
+        entry_budget: int | None = None) -> list[FileResult]:
     """Prove the work items.  ``archives`` (filled by :func:`plan`): the parsed files, so no
     file is read again; a file missing from it is read by its item (as without it).
+    ``entry_budget``: proof steps per entry (:mod:`dl.tactics.budget`), None for no limit;
+    set here, like RECHECK, so that every child forked for an item has it.
 
     Each item runs in a child process of its own (:mod:`dl.pipeline.isolate`), so that a proof
     script's ``sys.exit``, crash or hang ends only its entry (``error``, naming the script's
@@ -242,10 +245,12 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
     gc.set_threshold(*_RUN_GC_THRESHOLD)      # children forked below inherit it
     from dl.arith import z3bridge
     from dl.pipeline.verdict import RECHECK
+    from dl.tactics.budget import ENTRY_BUDGET
     saved = (z3bridge.settings.cache, z3bridge.settings.dump_dir)
     try:
         _configure_oracle(cache_dir, dump_dir, recheck, info)
         RECHECK.enabled = recheck
+        ENTRY_BUDGET.limit = entry_budget
         from dl.pipeline import isolate
         if isolate.can_contain():
             _run_contained(items, results, jobs, timeout, on_entry, progress, fallback,
@@ -260,6 +265,7 @@ def run(items: list[WorkItem], errors: list[FileResult], jobs: int = 1, timeout:
         gc.set_threshold(*saved_gc)
         z3bridge.configure(*saved)
         RECHECK.enabled = False
+        ENTRY_BUDGET.limit = None
     info.wall_seconds = time.perf_counter() - began
     # regroup by file, in plan order
     files: dict[str, FileResult] = {}
