@@ -180,11 +180,18 @@ def prove_post(s: ProofSession, g: int) -> None:
 
 # ── Step ──────────────────────────────────────────────────────────────────────────────────
 
-def branch_of(s: ProofSession, g: int, ax: Axis) -> str:
+def branch_of(s: ProofSession, g: int, ax: Axis, a: str) -> str:
     """Which way the axis controller went, read off its test in this branch (not off the
-    acceleration, so that a mutated acceleration is checked by the argument of its branch)."""
-    observed = ax.fact("test", at_start=True).replace(ax.P0, ax.p)   # before the ghost Ly
-    return "accelerate" if formula(observed) in s.sequent(g).ante else "brake"
+    acceleration, so that a mutated acceleration is checked by the argument of its branch).
+    A branch that holds neither the model's test nor its negation (a mutated test) is argued
+    by the direction of its step ``a``, and stays open where that argument needs the test."""
+    ante = s.sequent(g).ante
+    test = formula(ax.fact("test", at_start=True).replace(ax.P0, ax.p))   # before the ghost
+    if test in ante:
+        return "accelerate"
+    if Not(test) in ante:
+        return "brake"
+    return "brake" if a.startswith("-") else "accelerate"
 
 
 def at_start(f: str) -> Formula:
@@ -197,10 +204,10 @@ def at_start(f: str) -> Formula:
 
 
 def prove_branch(s: ProofSession, g: int) -> None:
-    branches = {ax.name: branch_of(s, g, ax) for ax in AXES}
+    accel = accelerations(_ode(s, g))
+    branches = {ax.name: branch_of(s, g, ax, accel[ax.name]) for ax in AXES}
     where = f"Step › y {branches['y']}, x {branches['x']}"
     s.relabel(g, where)
-    accel = accelerations(_ode(s, g))
 
     # 1. ghosts: the leader's position when the follower decides (h's are the observations)
     g = ghost(s, g, "Lx", "lx", "the leader's position when the follower decides")
