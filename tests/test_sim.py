@@ -274,3 +274,22 @@ def test_command_float_only_violation_is_not_a_violation(capsys, tmp_path):
     assert not Trace.load(trace).certified
     assert cli(model, "--replay", trace) == 3
     assert "not certified" in capsys.readouterr().out
+
+
+def test_the_interpreted_functions_evaluate_as_z3_reads_them():
+    """min, max, abs (the reader's interpreted functions; S1's controller uses min) evaluate
+    in floating point as z3 and the exact evaluator read them; another function symbol is
+    refused by name."""
+    from dl.sim.evaluate import Unsupported, compile_term
+    from dl.syntax import Apply, Var
+    from dl.tactics.script import term
+    index = {"x": 0, "y": 1}
+    for text, want in [("min(x,y)", -2.0), ("max(x,y)", 3.0), ("abs(x)+abs(y)", 5.0),
+                       ("-min(x,2*y)/2", 1.0)]:
+        assert compile_term(term(text), index)([-2.0, 3.0]) == want, text
+        exact = {"x": Fraction(-2), "y": Fraction(3)}
+        assert eval_formula(parse_archive(
+            f'ArchiveEntry "e"\nProgramVariables\n Real x, y;\nEnd.\nProblem\n {text}={want}\n'
+            "End.\nEnd.\n", "e.kyx").entries[0].expanded_problem(), exact) is True
+    with pytest.raises(Unsupported, match="function symbol f"):
+        compile_term(Apply("f", (Var("x"),)), index)
