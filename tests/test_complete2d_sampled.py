@@ -259,3 +259,19 @@ def test_unsafe_mutant_is_refuted_by_a_certified_run(source, name, speed, runs):
     result = simulate(safe, runs=runs, steps=4, seed=0, strategy="random")
     # h's velocity runs along the box's edge (hvy = V): the margin is 0 up to rounding
     assert result.counterexample is None and result.worst_margin > -1e-9
+
+
+@pytest.mark.slow
+def test_the_domain_box_masks_a_broken_controller(tmp_path):
+    """Why S1 exists: in models/complete2d.kyx, whose velocity box is in the ODE domain, the
+    controller that accelerates at the box's edge (ahy := Ah even at hvy = V) is still PROVED —
+    time simply stops there.  In S1 the same change (accel-not-sized) is open and refuted."""
+    model = ROOT / "models" / "complete2d.kyx"
+    text = model.read_text(encoding="utf-8")
+    old = "if (hvy<V) { ahy := Ah; } else { ahy := 0; }"
+    assert text.count(old) == 1
+    path = tmp_path / "keeps-accelerating.kyx"
+    path.write_text(text.replace(old, "ahy := Ah;"), encoding="utf-8")
+    (entry,) = verify_file(path, proof_module=load_proof_module(ROOT / "proofs" / "complete2d.py"),
+                           timeout=TIMEOUT).entries
+    assert entry.status == "proved", entry.message
