@@ -60,14 +60,14 @@ def cut_from_domain(s: ProofSession, g: int) -> int:
     show, g = s.apply(g, "dC", ode_position(s, g), c, labels=[label, ""], detail=str(c))
     (h,) = s.apply(show, "dW", ode_position(s, show), labels=[label])
     h = flatten(s, h)
-    h = lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA", f"{label} › the held rates",
+    h = lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA", f"the held rates",
               using=["alpha^2<=AW^2", "fa^2<=FA^2", "AW>=0", "FA>=0"])
     h = flatten(s, h)
     h = lemma(s, h, "-AW*T<=alpha*t & alpha*t<=AW*T & -FA*T<=fa*t & fa*t<=FA*T",
-              f"{label} › what they add in t <= T",
+              f"what they add in t <= T",
               using=["-AW<=alpha", "alpha<=AW", "-FA<=fa", "fa<=FA", "t>=0", "t<=T", "T>0"])
     h = lemma(s, h, "-(W1-AW*T)<=w0 & w0<=W1-AW*T & -(FV1-FA*T)<=fv0 & fv0<=FV1-FA*T",
-              f"{label} › the bounds at the decision, unsquared",
+              f"the bounds at the decision, unsquared",
               using=["w0^2<=(W1-AW*T)^2", "fv0^2<=(FV1-FA*T)^2", "W1>=AW*T", "FV1>=FA*T"])
     h = flatten(s, h)
     close_conjuncts(s, h, label)
@@ -86,7 +86,7 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
     s.qe(init)
     h = flatten(s, step)
     h = lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA & -1<=fdx & fdx<=1 & -1<=fdy "
-              "& fdy<=1", f"{label} › the rates and the heading's components",
+              "& fdy<=1", f"the rates and the heading's components",
               using=["alpha^2<=AW^2", "fa^2<=FA^2", "AW>=0", "FA>=0", "fdx^2+fdy^2=1"])
     h = flatten(s, h)
     rates = ["-AW<=alpha", "alpha<=AW", "-FA<=fa", "fa<=FA"]
@@ -99,22 +99,28 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
         ("-FV1*AW<=fv*alpha & fv*alpha<=FV1*AW", ["-FV1<=fv", "fv<=FV1", *rates[:2]]),
     ]
     for fact, using in products:
-        h = flatten(s, lemma(s, h, fact, f"{label} › {fact.split(' & ')[1]}", using=using))
+        h = flatten(s, lemma(s, h, fact, f"{fact.split(' & ')[1]}", using=using))
     h = ghost(s, h, "p", "3*eps*w*alpha+fv*w^2", "P")
     h = ghost(s, h, "q", "2*fa*w-eps*w^3+fv*alpha", "Q")
-    h = lemma(s, h, f"-({PM})<=p & p<=({PM})", f"{label} › |P| <= 3eps*W1*AW + FV1*W1^2",
+    h = lemma(s, h, f"-({PM})<=p & p<=({PM})", f"|P| <= 3eps*W1*AW + FV1*W1^2",
               using=["p=3*eps*w*alpha+fv*w^2", "eps>0", "-W1*AW<=w*alpha", "w*alpha<=W1*AW",
                      "-FV1*W1^2<=fv*w^2", "fv*w^2<=FV1*W1^2"])
-    h = lemma(s, h, f"-({QM})<=q & q<=({QM})", f"{label} › |Q| <= 2FA*W1 + eps*W1^3 + FV1*AW",
+    h = lemma(s, h, f"-({QM})<=q & q<=({QM})", f"|Q| <= 2FA*W1 + eps*W1^3 + FV1*AW",
               using=["q=2*fa*w-eps*w^3+fv*alpha", "eps>0", "-FA*W1<=fa*w", "fa*w<=FA*W1",
                      "-W1^3<=w^3", "w^3<=W1^3", "-FV1*AW<=fv*alpha", "fv*alpha<=FV1*AW"])
     h = flatten(s, h)
-    unit = ["-1<=fdx", "fdx<=1", "-1<=fdy", "fdy<=1"]
+    # |P*fd_i| <= |P|, |Q*fd_j| <= |Q|: one product of two intervals at a time
+    along, across = ("fdx", "fdy") if axis == "x" else ("fdy", "fdx")
+    for v, bound, c in (("p", PM, along), ("q", QM, across)):
+        h = flatten(s, lemma(s, h, f"-({bound})<={v}*{c} & {v}*{c}<=({bound})",
+                             f"|{v.upper()}*{c}| <= |{v.upper()}|",
+                             using=[f"-({bound})<={v}", f"{v}<=({bound})", f"-1<={c}", f"{c}<=1"]))
     h = lemma(s, h, f"-({PM})-({QM})<={JERK[axis]} & {JERK[axis]}<=({PM})+({QM})",
-              f"{label} › |h'''_{axis}| <= |P| + |Q|",
-              using=[f"-({PM})<=p", f"p<=({PM})", f"-({QM})<=q", f"q<=({QM})", *unit])
+              f"|h'''_{axis}| <= |P| + |Q|",
+              using=[f"-({PM})<=p*{along}", f"p*{along}<=({PM})", f"-({QM})<=q*{across}",
+                     f"q*{across}<=({QM})"])
     h = flatten(s, h)
-    h = lemma(s, h, f"{JERK[axis]}<=J & -J<={JERK[axis]}", f"{label} › ... <= J",
+    h = lemma(s, h, f"{JERK[axis]}<=J & -J<={JERK[axis]}", f"... <= J",
               using=[f"-({PM})-({QM})<={JERK[axis]}", f"{JERK[axis]}<=({PM})+({QM})",
                      f"J>={PM}+{QM}"])
     h = flatten(s, h)
@@ -123,10 +129,10 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
     jerk, rate = (cond.left, cond.right) if side == "above" else (cond.right, cond.left)
     is_jerk = Cmp("=", jerk, term(JERK[axis]))
     is_rate = Cmp("=", rate, term("J" if side == "above" else "-J"))
-    h = lemma(s, h, is_jerk, f"{label} › h'''_{axis} = {JERK[axis]} (a polynomial identity)",
+    h = lemma(s, h, is_jerk, f"h'''_{axis} = {JERK[axis]} (a polynomial identity)",
               using=["p=3*eps*w*alpha+fv*w^2", "q=2*fa*w-eps*w^3+fv*alpha"])
-    h = lemma(s, h, is_rate, f"{label} › the bound's rate", using=[])
-    g_cond = lemma(s, h, cond, f"{label} › the derivative condition",
+    h = lemma(s, h, is_rate, f"the bound's rate", using=[])
+    g_cond = lemma(s, h, cond, f"the derivative condition",
                    using=[is_jerk, is_rate, f"{JERK[axis]}<=J", f"-J<={JERK[axis]}"])
     close_conjuncts(s, g_cond, label)
     return g
