@@ -31,11 +31,18 @@ PM, QM = "3*eps*W1*AW+FV1*W1^2", "2*FA*W1+eps*W1^3+FV1*AW"
 BOUNDS = ["-W1<=w", "w<=W1", "-FV1<=fv", "fv<=FV1"]
 
 
+def _lemma(s: ProofSession, g: int, fact, label: str, using: list) -> int:
+    """A lemma from those of the ``using`` facts that are in the context: in a mutated model
+    that lacks one, the lemma stays open, right where the mutation bites."""
+    ante = frozenset(s.sequent(g).ante)
+    return lemma(s, g, fact, label, using=[u for u in map(formula, using) if u in ante])
+
+
 def prove(s: ProofSession) -> None:
     g = flatten(s, s.goals()[0])
     g = ghost(s, g, "w0", "w", "w at the decision")
     g = ghost(s, g, "fv0", "fv", "fv at the decision")
-    g = lemma(s, g, "w0^2<=(W1-AW*T)^2 & fv0^2<=(FV1-FA*T)^2", "the bounds at the decision",
+    g = _lemma(s, g, "w0^2<=(W1-AW*T)^2 & fv0^2<=(FV1-FA*T)^2", "the bounds at the decision",
               using=["w0=w", "fv0=fv", "w^2<=(W1-AW*T)^2", "fv^2<=(FV1-FA*T)^2"])
     g = flatten(s, g)
     start = ["t=0", "w0=w", "fv0=fv"]
@@ -60,13 +67,13 @@ def cut_from_domain(s: ProofSession, g: int) -> int:
     show, g = s.apply(g, "dC", ode_position(s, g), c, labels=[label, ""], detail=str(c))
     (h,) = s.apply(show, "dW", ode_position(s, show), labels=[label])
     h = flatten(s, h)
-    h = lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA", f"the held rates",
+    h = _lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA", f"the held rates",
               using=["alpha^2<=AW^2", "fa^2<=FA^2", "AW>=0", "FA>=0"])
     h = flatten(s, h)
-    h = lemma(s, h, "-AW*T<=alpha*t & alpha*t<=AW*T & -FA*T<=fa*t & fa*t<=FA*T",
+    h = _lemma(s, h, "-AW*T<=alpha*t & alpha*t<=AW*T & -FA*T<=fa*t & fa*t<=FA*T",
               f"what they add in t <= T",
               using=["-AW<=alpha", "alpha<=AW", "-FA<=fa", "fa<=FA", "t>=0", "t<=T", "T>0"])
-    h = lemma(s, h, "-(W1-AW*T)<=w0 & w0<=W1-AW*T & -(FV1-FA*T)<=fv0 & fv0<=FV1-FA*T",
+    h = _lemma(s, h, "-(W1-AW*T)<=w0 & w0<=W1-AW*T & -(FV1-FA*T)<=fv0 & fv0<=FV1-FA*T",
               f"the bounds at the decision, unsquared",
               using=["w0^2<=(W1-AW*T)^2", "fv0^2<=(FV1-FA*T)^2", "W1>=AW*T", "FV1>=FA*T"])
     h = flatten(s, h)
@@ -85,7 +92,7 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
                          detail=str(c))
     s.qe(init)
     h = flatten(s, step)
-    h = lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA & -1<=fdx & fdx<=1 & -1<=fdy "
+    h = _lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA & -1<=fdx & fdx<=1 & -1<=fdy "
               "& fdy<=1", f"the rates and the heading's components",
               using=["alpha^2<=AW^2", "fa^2<=FA^2", "AW>=0", "FA>=0", "fdx^2+fdy^2=1"])
     h = flatten(s, h)
@@ -99,28 +106,28 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
         ("-FV1*AW<=fv*alpha & fv*alpha<=FV1*AW", ["-FV1<=fv", "fv<=FV1", *rates[:2]]),
     ]
     for fact, using in products:
-        h = flatten(s, lemma(s, h, fact, f"{fact.split(' & ')[1]}", using=using))
+        h = flatten(s, _lemma(s, h, fact, f"{fact.split(' & ')[1]}", using=using))
     h = ghost(s, h, "p", "3*eps*w*alpha+fv*w^2", "P")
     h = ghost(s, h, "q", "2*fa*w-eps*w^3+fv*alpha", "Q")
-    h = lemma(s, h, f"-({PM})<=p & p<=({PM})", f"|P| <= 3eps*W1*AW + FV1*W1^2",
+    h = _lemma(s, h, f"-({PM})<=p & p<=({PM})", f"|P| <= 3eps*W1*AW + FV1*W1^2",
               using=["p=3*eps*w*alpha+fv*w^2", "eps>0", "-W1*AW<=w*alpha", "w*alpha<=W1*AW",
                      "-FV1*W1^2<=fv*w^2", "fv*w^2<=FV1*W1^2"])
-    h = lemma(s, h, f"-({QM})<=q & q<=({QM})", f"|Q| <= 2FA*W1 + eps*W1^3 + FV1*AW",
+    h = _lemma(s, h, f"-({QM})<=q & q<=({QM})", f"|Q| <= 2FA*W1 + eps*W1^3 + FV1*AW",
               using=["q=2*fa*w-eps*w^3+fv*alpha", "eps>0", "-FA*W1<=fa*w", "fa*w<=FA*W1",
                      "-W1^3<=w^3", "w^3<=W1^3", "-FV1*AW<=fv*alpha", "fv*alpha<=FV1*AW"])
     h = flatten(s, h)
     # |P*fd_i| <= |P|, |Q*fd_j| <= |Q|: one product of two intervals at a time
     along, across = ("fdx", "fdy") if axis == "x" else ("fdy", "fdx")
     for v, bound, c in (("p", PM, along), ("q", QM, across)):
-        h = flatten(s, lemma(s, h, f"-({bound})<={v}*{c} & {v}*{c}<=({bound})",
+        h = flatten(s, _lemma(s, h, f"-({bound})<={v}*{c} & {v}*{c}<=({bound})",
                              f"|{v.upper()}*{c}| <= |{v.upper()}|",
                              using=[f"-({bound})<={v}", f"{v}<=({bound})", f"-1<={c}", f"{c}<=1"]))
-    h = lemma(s, h, f"-({PM})-({QM})<={JERK[axis]} & {JERK[axis]}<=({PM})+({QM})",
+    h = _lemma(s, h, f"-({PM})-({QM})<={JERK[axis]} & {JERK[axis]}<=({PM})+({QM})",
               f"|h'''_{axis}| <= |P| + |Q|",
               using=[f"-({PM})<=p*{along}", f"p*{along}<=({PM})", f"-({QM})<=q*{across}",
                      f"q*{across}<=({QM})"])
     h = flatten(s, h)
-    h = lemma(s, h, f"{JERK[axis]}<=J & -J<={JERK[axis]}", f"... <= J",
+    h = _lemma(s, h, f"{JERK[axis]}<=J & -J<={JERK[axis]}", f"... <= J",
               using=[f"-({PM})-({QM})<={JERK[axis]}", f"{JERK[axis]}<=({PM})+({QM})",
                      f"J>={PM}+{QM}"])
     h = flatten(s, h)
@@ -129,10 +136,10 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
     jerk, rate = (cond.left, cond.right) if side == "above" else (cond.right, cond.left)
     is_jerk = Cmp("=", jerk, term(JERK[axis]))
     is_rate = Cmp("=", rate, term("J" if side == "above" else "-J"))
-    h = lemma(s, h, is_jerk, f"h'''_{axis} = {JERK[axis]} (a polynomial identity)",
+    h = _lemma(s, h, is_jerk, f"h'''_{axis} = {JERK[axis]} (a polynomial identity)",
               using=["p=3*eps*w*alpha+fv*w^2", "q=2*fa*w-eps*w^3+fv*alpha"])
-    h = lemma(s, h, is_rate, f"the bound's rate", using=[])
-    g_cond = lemma(s, h, cond, f"the derivative condition",
+    h = _lemma(s, h, is_rate, f"the bound's rate", using=[])
+    g_cond = _lemma(s, h, cond, f"the derivative condition",
                    using=[is_jerk, is_rate, f"{JERK[axis]}<=J", f"-J<={JERK[axis]}"])
     close_conjuncts(s, g_cond, label)
     return g
