@@ -170,7 +170,11 @@ def test_the_follower_turns_in_place_and_follows(source):
     assert result.counterexample is None and result.worst_margin >= 0
     assert trace.duration > 5
     assert max(p.state["fdy"] for p in trace.points) > 0.5
-    assert trace.end_state["fy"] > 1
+    end = trace.end_state
+    # with Ah = 1/4 it gains speed slowly: after about 10 s it drives up at more than half V
+    # and has covered more than 30% of the leader's way
+    assert end["fv"] * end["fdy"] > 0.5
+    assert end["fy"] > 0.3 * (end["ly"] - START1["ly"]) > 0
     for p in trace.points:
         d2 = (p.state["lx"] - p.state["fx"]) ** 2 + (p.state["ly"] - p.state["fy"]) ** 2
         assert 1 - 1e-9 <= d2 <= (92 / 5) ** 2 + 1e-9

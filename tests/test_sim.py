@@ -293,3 +293,15 @@ def test_the_interpreted_functions_evaluate_as_z3_reads_them():
             "End.\nEnd.\n", "e.kyx").entries[0].expanded_problem(), exact) is True
     with pytest.raises(Unsupported, match="function symbol f"):
         compile_term(Apply("f", (Var("x"),)), index)
+
+
+def test_the_interpreted_functions_translate_to_z3():
+    """The simulator's z3 proposals (initial states, vacuity witnesses) read min, max, abs as
+    z3 does (an ite)."""
+    import z3
+    from dl.sim.evaluate import to_z3_term
+    from dl.tactics.script import term
+    env = {"x": z3.RealVal(-2), "y": z3.RealVal(3)}
+    for text, want in [("min(x,y)", -2), ("max(x,y)", 3), ("abs(x)+abs(y)", 5),
+                       ("-min(x,2*y)/2", 1)]:
+        assert z3.simplify(to_z3_term(term(text), env) == want), text

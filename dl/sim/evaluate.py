@@ -240,6 +240,12 @@ def to_z3_term(t: Term, env: Mapping[str, object]):
             for _ in range(int(n)):
                 out = out * base
             return out
+        case Apply("abs", (a,)):
+            x = to_z3_term(a, env)
+            return z3.If(x >= 0, x, -x)
+        case Apply("min" | "max" as name, (a, b)):
+            x, y = to_z3_term(a, env), to_z3_term(b, env)
+            return z3.If(x <= y, x, y) if name == "min" else z3.If(x >= y, x, y)
     raise Unsupported(f"cannot translate {t} to z3")
 
 
