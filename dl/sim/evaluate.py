@@ -52,8 +52,9 @@ def _pow(a: float, n) -> float:
     return v
 
 
-# the interpreted functions of the reader (dl.parse.archive.INTERPRETED), as z3 reads them
-_FUNCTIONS = {"abs": "abs", "min": "min", "max": "max"}
+# the interpreted functions of the reader (dl.parse.archive.INTERPRETED), by arity; the
+# compiled source calls Python's own, which agree with z3's reading on the reals
+_FUNCTIONS = {"abs": 1, "min": 2, "max": 2}
 _GLOBALS = {"_div": _div, "_pow": _pow, "abs": abs, "min": min, "max": max,
             "__builtins__": {}}
 
@@ -78,8 +79,8 @@ def term_source(t: Term, resolve: Callable[[str], str]) -> str:
         case Power(a, Number(n)):
             e = int(n) if n.denominator == 1 else float(n)
             return f"_pow({term_source(a, resolve)}, {e!r})"
-        case Apply(name, args) if name in _FUNCTIONS and len(args) == (1 if name == "abs" else 2):
-            return f"{_FUNCTIONS[name]}({', '.join(term_source(a, resolve) for a in args)})"
+        case Apply(name, args) if _FUNCTIONS.get(name) == len(args):
+            return f"{name}({', '.join(term_source(a, resolve) for a in args)})"
         case Apply(name, _):
             raise Unsupported(f"the simulator cannot evaluate the function symbol {name}")
     raise Unsupported(f"the simulator cannot evaluate the term {t}")
