@@ -67,14 +67,14 @@ def cut_from_domain(s: ProofSession, g: int) -> int:
     show, g = s.apply(g, "dC", ode_position(s, g), c, labels=[label, ""], detail=str(c))
     (h,) = s.apply(show, "dW", ode_position(s, show), labels=[label])
     h = flatten(s, h)
-    h = _lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA", f"the held rates",
+    h = _lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA", "the held rates",
               using=["alpha^2<=AW^2", "fa^2<=FA^2", "AW>=0", "FA>=0"])
     h = flatten(s, h)
     h = _lemma(s, h, "-AW*T<=alpha*t & alpha*t<=AW*T & -FA*T<=fa*t & fa*t<=FA*T",
-              f"what they add in t <= T",
+              "what they add in t <= T",
               using=["-AW<=alpha", "alpha<=AW", "-FA<=fa", "fa<=FA", "t>=0", "t<=T", "T>0"])
     h = _lemma(s, h, "-(W1-AW*T)<=w0 & w0<=W1-AW*T & -(FV1-FA*T)<=fv0 & fv0<=FV1-FA*T",
-              f"the bounds at the decision, unsquared",
+              "the bounds at the decision, unsquared",
               using=["w0^2<=(W1-AW*T)^2", "fv0^2<=(FV1-FA*T)^2", "W1>=AW*T", "FV1>=FA*T"])
     h = flatten(s, h)
     close_conjuncts(s, h, label)
@@ -93,7 +93,7 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
     s.qe(init)
     h = flatten(s, step)
     h = _lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA & -1<=fdx & fdx<=1 & -1<=fdy "
-              "& fdy<=1", f"the rates and the heading's components",
+              "& fdy<=1", "the rates and the heading's components",
               using=["alpha^2<=AW^2", "fa^2<=FA^2", "AW>=0", "FA>=0", "fdx^2+fdy^2=1"])
     h = flatten(s, h)
     rates = ["-AW<=alpha", "alpha<=AW", "-FA<=fa", "fa<=FA"]
@@ -109,10 +109,10 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
         h = flatten(s, _lemma(s, h, fact, f"{fact.split(' & ')[1]}", using=using))
     h = ghost(s, h, "p", "3*eps*w*alpha+fv*w^2", "P")
     h = ghost(s, h, "q", "2*fa*w-eps*w^3+fv*alpha", "Q")
-    h = _lemma(s, h, f"-({PM})<=p & p<=({PM})", f"|P| <= 3eps*W1*AW + FV1*W1^2",
+    h = _lemma(s, h, f"-({PM})<=p & p<=({PM})", "|P| <= 3eps*W1*AW + FV1*W1^2",
               using=["p=3*eps*w*alpha+fv*w^2", "eps>0", "-W1*AW<=w*alpha", "w*alpha<=W1*AW",
                      "-FV1*W1^2<=fv*w^2", "fv*w^2<=FV1*W1^2"])
-    h = _lemma(s, h, f"-({QM})<=q & q<=({QM})", f"|Q| <= 2FA*W1 + eps*W1^3 + FV1*AW",
+    h = _lemma(s, h, f"-({QM})<=q & q<=({QM})", "|Q| <= 2FA*W1 + eps*W1^3 + FV1*AW",
               using=["q=2*fa*w-eps*w^3+fv*alpha", "eps>0", "-FA*W1<=fa*w", "fa*w<=FA*W1",
                      "-W1^3<=w^3", "w^3<=W1^3", "-FV1*AW<=fv*alpha", "fv*alpha<=FV1*AW"])
     h = flatten(s, h)
@@ -127,7 +127,7 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
               using=[f"-({PM})<=p*{along}", f"p*{along}<=({PM})", f"-({QM})<=q*{across}",
                      f"q*{across}<=({QM})"])
     h = flatten(s, h)
-    h = _lemma(s, h, f"{JERK[axis]}<=J & -J<={JERK[axis]}", f"... <= J",
+    h = _lemma(s, h, f"{JERK[axis]}<=J & -J<={JERK[axis]}", "... <= J",
               using=[f"-({PM})-({QM})<={JERK[axis]}", f"{JERK[axis]}<=({PM})+({QM})",
                      f"J>={PM}+{QM}"])
     h = flatten(s, h)
@@ -138,8 +138,8 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
     is_rate = Cmp("=", rate, term("J" if side == "above" else "-J"))
     h = _lemma(s, h, is_jerk, f"h'''_{axis} = {JERK[axis]} (a polynomial identity)",
               using=["p=3*eps*w*alpha+fv*w^2", "q=2*fa*w-eps*w^3+fv*alpha"])
-    h = _lemma(s, h, is_rate, f"the bound's rate", using=[])
-    g_cond = _lemma(s, h, cond, f"the derivative condition",
+    h = _lemma(s, h, is_rate, "the bound's rate", using=[])
+    g_cond = _lemma(s, h, cond, "the derivative condition",
                    using=[is_jerk, is_rate, f"{JERK[axis]}<=J", f"-J<={JERK[axis]}"])
     close_conjuncts(s, g_cond, label)
     return g
