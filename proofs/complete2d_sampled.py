@@ -133,17 +133,31 @@ def prove(s: ProofSession) -> None:
 def prove_post(s: ProofSession, g: int) -> None:
     g = flatten(s, g)
     s.relabel(g, "Post")
-    unit = "fdx^2+fdy^2=1"
     constants = ["Ah>0", "T>0"]
     # the envelopes bound the gaps: u, e >= 0, so the T-terms only help
-    g = _lemma(s, g, "ly-(fy+eps*fdy)>=minfd+eps", "Post: Lo (y)",
-               using=[Y.fact("lo_env"), Y.fact("range_lo"), *constants])
-    g = _lemma(s, g, "ly-(fy+eps*fdy)<=Gy", "Post: Hi (y)",
-               using=[Y.fact("hi_env"), Y.fact("range_hi"), *constants])
-    g = _lemma(s, g, "lx-(fx+eps*fdx)>=-Gx", "Post: Lo (x)",
-               using=[X.fact("lo_env"), X.fact("range_lo"), *constants])
-    g = _lemma(s, g, "lx-(fx+eps*fdx)<=Gx", "Post: Hi (x)",
-               using=[X.fact("hi_env"), X.fact("range_hi"), *constants])
+    g = prove_band(s, g, [[ax.fact(env), ax.fact(rng), *constants]
+                          for ax in AXES for env, rng in (("lo_env", "range_lo"),
+                                                          ("hi_env", "range_hi"))])
+    # the drive limits, from the box that the invariant PROVES (not from a domain constraint)
+    g = drive_limits(s, g)
+    g = _lemma(s, g, "fv^2<=2*V^2", "drive: |fv| <= sqrt(2)*V",
+               using=["fv^2+eps^2*w^2<=2*V^2", "eps>0"])
+    g = _lemma(s, g, "-V^2<=eps*fv*w & eps*fv*w<=V^2", "drive: |fv*w| <= V^2/eps",
+               using=["2*eps*fv*w<=2*V^2", "-2*eps*fv*w<=2*V^2"])
+    close_conjuncts(s, flatten(s, g), "Post")
+
+
+def prove_band(s: ProofSession, g: int, envelopes) -> int:
+    """minfd <= |l-f| <= maxfd from the box h lies in: ``envelopes`` lists, for
+    ly-hy >= minfd+eps, ly-hy <= Gy, lx-hx >= -Gx, lx-hx <= Gx in this order, the facts each
+    follows from; then |f - h| = eps and the triangle inequality (S1's and the held
+    follower's, whose envelopes differ)."""
+    unit = "fdx^2+fdy^2=1"
+    box = ["ly-(fy+eps*fdy)>=minfd+eps", "ly-(fy+eps*fdy)<=Gy", "lx-(fx+eps*fdx)>=-Gx",
+           "lx-(fx+eps*fdx)<=Gx"]
+    names = ["Post: Lo (y)", "Post: Hi (y)", "Post: Lo (x)", "Post: Hi (x)"]
+    for fact, name, using in zip(box, names, envelopes):
+        g = _lemma(s, g, fact, name, using=using)
     g = _lemma(s, g, "ly-fy>=minfd", "Post: ly-hy >= minfd+eps and |h-f| = eps",
                using=["ly-(fy+eps*fdy)>=minfd+eps", unit, "eps>0"])
     g = _lemma(s, g, "minfd^2<=(lx-fx)^2+(ly-fy)^2",
@@ -169,13 +183,7 @@ def prove_post(s: ProofSession, g: int) -> None:
                             "Post: |l-f| <= |l-h| + |h-f|")
     g = _lemma(s, g, "(lx-fx)^2+(ly-fy)^2<=maxfd^2", "Post: the maximum distance",
                using=["d<=m+eps", "m=maxfd-eps", "d>=0", "d^2=(lx-fx)^2+(ly-fy)^2"])
-    # the drive limits, from the box that the invariant PROVES (not from a domain constraint)
-    g = drive_limits(s, g)
-    g = _lemma(s, g, "fv^2<=2*V^2", "drive: |fv| <= sqrt(2)*V",
-               using=["fv^2+eps^2*w^2<=2*V^2", "eps>0"])
-    g = _lemma(s, g, "-V^2<=eps*fv*w & eps*fv*w<=V^2", "drive: |fv*w| <= V^2/eps",
-               using=["2*eps*fv*w<=2*V^2", "-2*eps*fv*w<=2*V^2"])
-    close_conjuncts(s, flatten(s, g), "Post")
+    return g
 
 
 # ── Step ──────────────────────────────────────────────────────────────────────────────────
