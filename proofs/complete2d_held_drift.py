@@ -77,6 +77,11 @@ def cut_from_domain(s: ProofSession, g: int) -> int:
               "the bounds at the decision, unsquared",
               using=["w0^2<=(W1-AW*T)^2", "fv0^2<=(FV1-FA*T)^2", "W1>=AW*T", "FV1>=FA*T"])
     h = flatten(s, h)
+    # from these facts alone (in a larger model the context holds much else)
+    h = _lemma(s, h, c, "the bounds over the period",
+               using=["w=w0+alpha*t", "fv=fv0+fa*t", "-AW*T<=alpha*t", "alpha*t<=AW*T",
+                      "-FA*T<=fa*t", "fa*t<=FA*T", "-(W1-AW*T)<=w0", "w0<=W1-AW*T",
+                      "-(FV1-FA*T)<=fv0", "fv0<=FV1-FA*T"])
     close_conjuncts(s, h, label)
     return g
 
@@ -90,7 +95,10 @@ def drift_cut(s: ProofSession, g: int, axis: str, side: str) -> int:
     show, g = s.apply(g, "dC", ode_position(s, g), c, labels=[label, ""], detail=str(c))
     init, step = s.apply(show, "dI", ode_position(s, show), labels=["dI init", "dI step"],
                          detail=str(c))
-    s.qe(init)
+    # at t = 0 the drift is 0: from the ghost of h'' and the clock alone
+    init = _lemma(s, init, s.sequent(init).succ[0], "at the decision",
+                  using=[f"{P0[axis]}={H2[axis]}", "t=0"])
+    close_conjuncts(s, init, label)
     h = flatten(s, step)
     h = _lemma(s, h, "-AW<=alpha & alpha<=AW & -FA<=fa & fa<=FA & -1<=fdx & fdx<=1 & -1<=fdy "
               "& fdy<=1", "the rates and the heading's components",
