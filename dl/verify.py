@@ -19,6 +19,7 @@ from dl.pipeline.locate import (  # noqa: F401  (public names of dl.verify)
     all_models, bundled_place, load_proof_module, looked_for, places, project_root,
     resolve_target,
 )
+from dl.pipeline.isolate import describe_exception
 from dl.pipeline.results import EntryResult, FileResult  # noqa: F401
 from dl.pipeline.verdict import RECHECK, problem_text, verdict
 from dl.tactics.auto import auto
@@ -87,6 +88,17 @@ def verify_entry(entry: Entry, script: ProofScript | None = None, method: str = 
     except TacticFailed as exc:
         return EntryResult(entry.name, "error", time.perf_counter() - start,
                            f"the proof script stopped: {exc}", session.obligations, method,
+                           session, index=index, problem=problem_text(problem))
+    except (Exception, SystemExit) as exc:
+        if script is None:
+            raise                       # dl's own (auto): an internal error, not the entry's
+        # the user's code raised (a KeyError, a failing assert, sys.exit): its entry is an
+        # error naming the script's line, and the other entries are still verified
+        why, internal = describe_exception(exc)
+        if internal:
+            raise
+        return EntryResult(entry.name, "error", time.perf_counter() - start,
+                           f"the proof script stopped: {why}", session.obligations, method,
                            session, index=index, problem=problem_text(problem))
     return verdict(entry.name, problem, session, time.perf_counter() - start, method, index)
 
@@ -166,6 +178,41 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     return res
 
 
+#: the largest input file read (the largest model here is 30 KB)
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+
+
+def read_input(path: Path | str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes; anything else is an
+    ``OSError`` with a message: a FIFO would hang the run, ``/dev/zero`` (or a ``.kyx``
+    symlink to it) would read until memory runs out."""
+    import os
+    import stat
+    import errno
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise OSError(errno.EISDIR, "a directory, not a .kyx file")
+        if not stat.S_ISREG(st.st_mode):
+            raise OSError(errno.EINVAL, "not a regular file (a device, FIFO or socket)")
+        if st.st_size > limit:
+            raise OSError(errno.EFBIG, f"the file has {st.st_size:,} bytes; dl reads at most "
+                                       f"{limit:,}")
+        chunks, total = [], 0
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            total += len(chunk)
+            if total > limit:
+                raise OSError(errno.EFBIG, f"the file grew past {limit:,} bytes while read")
+            chunks.append(chunk)
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
+
+
 def read_archive(path: Path | str, contents: dict | None = None):
     """(archive, None) or (None, FileResult with the file's error).
 
@@ -176,7 +223,7 @@ def read_archive(path: Path | str, contents: dict | None = None):
     path = Path(path)
     shown = str(path)
     try:
-        data = path.read_bytes()
+        data = read_input(path)
     except OSError as exc:
         return None, FileResult(shown, [], f"{shown}: cannot read: {exc.strerror or exc}")
     if contents is not None:
@@ -244,7 +291,7 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
         results.append(_verify_one(entry, index, proof_module, timeout, progress, fallback,
                                    shown))
         if falsify_dir and results[-1].status == "open":
-            _try_to_falsify(entry, results[-1], Path(falsify_dir), index)
+            _try_to_falsify(entry, results[-1], Path(falsify_dir), index, shown)
     return FileResult(shown, results)
 
 
@@ -265,7 +312,22 @@ def _verify_one(entry: Entry, index: int, proof_module: ModuleType | None, timeo
     return verify_entry(entry, None, _method_for(entry), timeout, progress, index)
 
 
-def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: int) -> None:
+def trace_path(directory: Path, filename: str, index: int, name: str) -> Path:
+    """Where ``--falsify`` keeps the trace of entry ``index`` of ``filename``: one file per
+    (file, position) — entries ``a-b`` and ``a_b``, or two files' entries of one name, must
+    never write one file (the first one's message would point at the other's trace).  The
+    readable part (file stem, position, entry name) is for people; the digest of the file's
+    absolute path and the position makes the name unique."""
+    def slug(text: str, n: int) -> str:
+        return "".join(c if c.isalnum() else "_" for c in text)[:n]
+    from dl.digest import sha256
+    where = sha256(f"{Path(filename).resolve()}\0{index}".encode("utf-8", "surrogateescape"))
+    return directory / (f"{slug(Path(filename).stem, 40) or 'model'}.{index}."
+                        f"{slug(name, 40) or 'entry'}.{where.hexdigest()[:12]}.trace.json")
+
+
+def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: int,
+                    filename: str = "<archive>") -> None:
     from dl.sim.certify import certified_falsify
     from dl.sim.simulate import Unsupported
     try:
@@ -276,11 +338,16 @@ def _try_to_falsify(entry: Entry, result: EntryResult, directory: Path, index: i
     if outcome.trace is None:
         result.message += f" ({outcome.message})"
         return
-    directory.mkdir(parents=True, exist_ok=True)
-    slug = "".join(c if c.isalnum() else "_" for c in entry.name)[:60] or f"entry{index}"
-    path = directory / f"{slug}.trace.json"
-    outcome.trace.save(path)
-    replay = f"trace saved to {path} (replay: dl simulate --replay {path})"
+    path = trace_path(directory, filename, index, entry.name)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        outcome.trace.save(path)
+        import shlex
+        # the command in full: the model and the entry too (--replay alone names no model)
+        replay = (f"trace saved to {path} (replay: dl simulate {shlex.quote(filename)} "
+                  f"--entry {shlex.quote(entry.name)} --replay {shlex.quote(str(path))})")
+    except OSError as exc:       # the evidence is lost, the verdict is not
+        replay = f"the trace could not be saved to {path}: {exc.strerror or exc}"
     if not outcome.certified:
         # a violation seen in floating point only: evidence, never a verdict
         result.message += f" ({outcome.message}; {replay})"

@@ -134,6 +134,14 @@ def test_merge_refuses_reports_that_disagree_about_one_position(duplicate_file, 
     doc = json.loads(out.read_text())
     forged = json.loads(out.read_text())
     forged["entries"][1]["status"] = "proved"
+    with pytest.raises(ValueError, match="altered"):      # the signature sees the edit
+        gate.merge([doc, forged])
+    from dl.report.signing import sign
+    with pytest.raises(ValueError, match="obligation .* is not proved"):
+        gate.merge([doc, sign(forged)])       # a dl holding the key: the content check
+    for o in forged["entries"][1]["obligations"]:
+        o["status"] = "proved"
+    forged = sign(forged)                     # consistent in itself: the reports disagree
     with pytest.raises(ValueError, match="disagree about entry 1"):
         gate.merge([doc, forged])
     a, b = tmp_path / "a.json", tmp_path / "b.json"
@@ -180,10 +188,18 @@ def test_an_entry_with_an_input_error_is_an_error_and_the_others_are_verified(
     entries[bad] = _with_error(entries[bad], f"{path}:{3 + 5 * bad}:9: unexpected token")
     arch = SimpleNamespace(entries=tuple(entries), shared_definitions=(), filename=str(path))
     monkeypatch.setattr(dl.verify, "parse_archive", lambda text, filename="": arch)
-    attempted = []
+    # each entry is proved in a child process of its own (dl.pipeline.isolate): attempts
+    # are counted in a file, which the children share with this process
+    attempts = tmp_path / "attempts"
     real_auto = dl.verify.auto
-    monkeypatch.setattr(dl.verify, "auto", lambda s: (attempted.append(s), real_auto(s)))
+
+    def counted(s):
+        with open(attempts, "a") as fh:
+            fh.write("attempt\n")
+        return real_auto(s)
+    monkeypatch.setattr(dl.verify, "auto", counted)
     results = gate.run(*gate.plan([str(path)]))
+    attempted = attempts.read_text().splitlines() if attempts.exists() else []
     got = results[0].entries
     assert got[bad].status == "error" and got[bad].input_error
     assert f"{3 + 5 * bad}:9: unexpected token" in got[bad].message
