@@ -211,8 +211,13 @@ class Expr:
         return pretty(self)
 
     def _repr_latex_(self) -> str:  # Jupyter: formulas, terms and programs display as math
-        from dl.report.latex import repr_latex
+        from dl.notation import repr_latex
         return repr_latex(self)
+
+    def _repr_pretty_(self, p, cycle: bool) -> None:
+        # what IPython and Jupyter's text/plain show: the .kyx text, not the constructor tree
+        # (``repr`` stays structural: it is what a test's failure message needs)
+        p.text(str(self))
 
 
 class Term(Expr):
