@@ -34,9 +34,13 @@ _OPS = sorted(
 _OP = re.compile("|".join(re.escape(o) for o in _OPS))
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"[0-9]+(?:\.[0-9]+)?")
-# runs of plain characters as one repetition: one repetition per character kept a backtracking
-# state per character (a 5 MB entry name took 700 MB); the same strings match
-_STRING = re.compile(r'"((?:[^"\\]+|\\"|\\(?!"))*)"')
+# "unrolled": a run of plain characters, then (a backslash, with the quote it escapes, and the
+# next run)*.  Each repetition starts at a backslash and the two backslash forms exclude each
+# other, so no text can be split two ways: the match is linear.  (One repetition per character
+# kept a backtracking state per character: a 5 MB entry name took 700 MB; ``(?:[^"\\]+|...)*``
+# nests two repetitions over the same characters and backtracks exponentially on an
+# unterminated string: 40 characters never finished.)  The same strings match.
+_STRING = re.compile(r'"([^"\\]*(?:(?:\\"|\\(?!"))[^"\\]*)*)"')
 # KeYmaera X's blanks are exactly these four (DLParser.DLWhitespace).  Python's \s also matches
 # characters an editor shows as something else: U+1680 OGHAM SPACE MARK is drawn as a dash, so
 # "<U+1680>2 > 1" was proved while the file showed "-2 > 1" (found by the red team); any other
