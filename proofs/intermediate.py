@@ -21,9 +21,9 @@ from __future__ import annotations
 
 from dl.tactics.core import ProofSession
 from dl.tactics.script import (
-    close_by_arithmetic, close_conjuncts, differential_cut, differential_ghost,
-    differential_weaken, flatten, ghost, lemma, loop_invariant, obtain, run_program, split_goal,
-    triangle_inequality,
+    annotated_loop_invariant, close_by_arithmetic, close_conjuncts, differential_cut,
+    differential_ghost, differential_weaken, flatten, ghost, lemma, loop_invariant, obtain,
+    run_program, split_goal, triangle_inequality,
 )
 
 CONSTANTS = "A>0 & B>0 & T>0 & minr>0 & minfd>0 & maxfd>minfd"
@@ -37,7 +37,10 @@ D0 = "d0^2=(Fx-Lx)^2+(Fy-(Ly-minfd))^2"
 
 def prove(s: ProofSession) -> None:
     g = flatten(s, s.goals()[0])
-    init, step, post = loop_invariant(s, g, INVARIANT)
+    # J is the model's own @invariant annotation (the same formula as INVARIANT), so that a
+    # student who edits it in the model (dl serve) changes this proof; INVARIANT when the
+    # model has none
+    init, step, post = loop_invariant(s, g, annotated_loop_invariant(s, g) or INVARIANT)
     close_by_arithmetic(s, init, "Init: the initial state satisfies the loop invariant")
     prove_post(s, post)
     prove_step(s, step)

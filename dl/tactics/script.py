@@ -120,6 +120,20 @@ def loop_invariant(s: ProofSession, g: int, inv: Formula | str) -> tuple[int, in
     return init, step, post
 
 
+def annotated_loop_invariant(s: ProofSession, g: int) -> Formula | None:
+    """The loop's own ``@invariant`` annotation in goal ``g`` (its formulas conjoined), or None
+    when it has none: a proof script that takes its invariant from here proves the invariant
+    written in the model, so editing the model's annotation (``dl serve``) changes the proof."""
+    pos = _find_succ(s.sequent(g), lambda f: isinstance(f, Box) and isinstance(f.program, Loop))
+    invariants = s.sequent(g).succ[pos - 1].program.invariants
+    if not invariants:
+        return None
+    out = invariants[0]
+    for j in invariants[1:]:
+        out = And(out, j)
+    return out
+
+
 def ghost(s: ProofSession, g: int, name: str, value: Term | str, why: str = "") -> int:
     """A discrete ghost: ``name = value`` remembers a value (e.g. the leader's position at the
     start of the step)."""
