@@ -26,6 +26,7 @@ Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives
   dl export intermediate            write a self-contained .kyx archive for KeYmaera X
   dl explain intermediate -o i.html the proof as the paper's proof sketch (HTML page)
   dl simulate intermediate --plot p.png   run the model numerically, look for violations
+  dl serve intermediate             explore the proof in a local web page, edit and re-check
   dl report merge a.json b.json     merge the JSON reports of CI shards
   python -m dl ...                  the same as dl ...
 
@@ -134,6 +135,12 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     sim_command.add_arguments(parser)
 
 
+def _serve_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl.serve import command as serve_command
+    parser.description = serve_command.HELP
+    serve_command.add_arguments(parser)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dl", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -205,6 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("explain", help="explain a model and its proof as a proof sketch (text/md/html/tex)",
                    formatter_class=argparse.RawDescriptionHelpFormatter,
                    populate=_explain_arguments)
+
+    sub.add_parser("serve", help="explore a proof in a local web page: edit the model, re-check it",
+                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                   populate=_serve_arguments)
 
     from dl.chain.command import add_parser as add_chain_parser
     add_chain_parser(sub)
@@ -309,6 +320,9 @@ def _main(argv: list[str] | None = None) -> int:
         if args.command == "simulate":
             from dl.sim import command as sim_command
             return sim_command.run(args)
+        if args.command == "serve":
+            from dl.serve import command as serve_command
+            return serve_command.run(args)
     except KeyboardInterrupt:
         _err("interrupted")
         return EXIT_INTERRUPTED + 2

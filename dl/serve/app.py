@@ -1,0 +1,211 @@
+"""The ``dl serve`` web app (Starlette): one page, a few JSON endpoints, one model at a time.
+
+    GET  /?token=T        the page (the model's text in an editor, its proof as a tree)
+    GET  /api/model       the model: name, file, proof script, text, the models one may open
+    POST /api/open        {"name"}: open another model of the project (by name only)
+    POST /api/check       {"text"}: verify the text through the pipeline (``dl.serve.check``)
+    POST /api/save        {"text"}: write the text to the model's file (only when asked)
+
+Who may use it: the server listens on localhost only (``dl.serve.command`` refuses other
+addresses), answers only requests whose ``Host`` is that address (a web page elsewhere cannot
+reach it by a DNS name it rebinds), and every request must carry the token printed by
+``dl serve`` (in the page's address, then in a header the page's script sends), so neither
+another web page (cross-site requests cannot set it) nor another user of the machine can run
+checks or save files.
+
+Checks run in a worker thread, one at a time (a second one while one runs is refused with
+409), each bounded by the pipeline's own per-obligation budget and watchdog.
+"""
+from __future__ import annotations
+
+import hmac
+import json
+import secrets
+import threading
+from pathlib import Path
+
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.requests import Request
+from starlette.responses import HTMLResponse, JSONResponse, PlainTextResponse
+from starlette.routing import Route
+
+from dl.serve.check import MAX_TEXT_CHARS, check_text, compare
+from dl.serve.page import page_html
+
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")
+
+
+class Explorer:
+    """What the server knows: the open model, the models it may open, the last check."""
+
+    def __init__(self, model: Path, proof: Path | None, models: dict[str, tuple[Path, Path | None]],
+                 timeout: float, cache_dir: str | None) -> None:
+        self.models = dict(models)
+        self.timeout = timeout
+        self.cache_dir = cache_dir
+        self.busy = threading.Lock()         # one check at a time
+        self.open(model, proof)
+
+    def open(self, model: Path, proof: Path | None) -> None:
+        self.model, self.proof = model, proof
+        self.last: dict | None = None
+
+    def describe(self) -> dict:
+        from dl.verify import read_input
+        try:
+            text = read_input(self.model).decode("utf-8-sig")
+            problem = ""
+        except (OSError, UnicodeDecodeError) as exc:
+            text, problem = "", f"{self.model}: cannot read: {exc}"
+        return {"name": self.model.stem, "file": str(self.model),
+                "proof": str(self.proof) if self.proof else None,
+                "how": _how(self.proof), "text": text, "read_error": problem,
+                "models": sorted(self.models)}
+
+    def check(self, text: str) -> dict:
+        doc = check_text(text, self.model, self.proof, self.timeout, self.cache_dir)
+        compare(self.last, doc)
+        self.last = doc
+        return doc
+
+
+def _how(proof: Path | None) -> str:
+    if proof is None:
+        return ("No proof script: each entry is proved by its own Bellerophon tactic, else by "
+                "auto from the @invariant annotations of its loops and ODEs.")
+    return (f"Proved by the proof script {proof.name} (as dl verify does).  Edit the model "
+            f"here; the script is run on your text.")
+
+
+def create_app(model: Path, proof: Path | None, *, token: str | None = None,
+               models: dict[str, tuple[Path, Path | None]] | None = None,
+               timeout: float = 10.0, cache_dir: str | None = None,
+               port: int | None = None) -> Starlette:
+    """The app for ``model``.  ``token``: what every request must carry (a fresh random one
+    by default: ``app.state.token``); ``models``: what ``/api/open`` may open, by name;
+    ``port``: the port the server listens on, when known (then ``Host`` must name it)."""
+    explorer = Explorer(model, proof, models or {model.stem: (model, proof)}, timeout,
+                        cache_dir)
+    token = token or secrets.token_urlsafe(24)
+
+    def refused(request: Request, from_page: bool = False):
+        """A response refusing ``request``, or None when it may be answered."""
+        name, given_port = _host_and_port(request.headers.get("host", ""))
+        if name not in LOCAL_HOSTS or (port is not None and given_port not in ("", str(port))):
+            return PlainTextResponse("dl serve answers only requests to localhost\n", 403)
+        given = request.query_params.get("token", "") if from_page \
+            else request.headers.get("x-dl-token", "")
+        if not hmac.compare_digest(given.encode(), token.encode()):
+            return PlainTextResponse("open the address that dl serve printed (it has the "
+                                     "token)\n", 403)
+        return None
+
+    async def body(request: Request) -> tuple[dict | None, JSONResponse | None]:
+        raw = await request.body()
+        if len(raw) > 4 * MAX_TEXT_CHARS:
+            return None, JSONResponse({"message": "the text is too long"}, 413)
+        try:
+            data = json.loads(raw)
+        except ValueError:
+            return None, JSONResponse({"message": "send JSON"}, 400)
+        if not isinstance(data, dict):
+            return None, JSONResponse({"message": "send a JSON object"}, 400)
+        text = data.get("text")
+        if text is not None and (not isinstance(text, str) or len(text) > MAX_TEXT_CHARS):
+            return None, JSONResponse({"message": "the text must be a string of at most "
+                                                  f"{MAX_TEXT_CHARS:,} characters"}, 413)
+        return data, None
+
+    async def index(request: Request):
+        return refused(request, from_page=True) or HTMLResponse(
+            page_html(token), headers={"Cache-Control": "no-store",
+                                       "Content-Security-Policy": CSP})
+
+    async def get_model(request: Request):
+        return refused(request) or JSONResponse(explorer.describe())
+
+    async def open_model(request: Request):
+        no = refused(request)
+        if no:
+            return no
+        data, bad = await body(request)
+        if bad:
+            return bad
+        name = data.get("name")
+        if name not in explorer.models:       # never a path from the page
+            return JSONResponse({"message": f"no model named {name!r}"}, 404)
+        if not explorer.busy.acquire(blocking=False):
+            return JSONResponse({"message": "a check is running; wait for it"}, 409)
+        try:
+            explorer.open(*explorer.models[name])
+        finally:
+            explorer.busy.release()
+        return JSONResponse(explorer.describe())
+
+    async def check(request: Request):
+        no = refused(request)
+        if no:
+            return no
+        data, bad = await body(request)
+        if bad:
+            return bad
+        if not isinstance(data.get("text"), str):
+            return JSONResponse({"message": "send {\"text\": the model's text}"}, 400)
+        if not explorer.busy.acquire(blocking=False):
+            return JSONResponse({"message": "a check is already running; wait for it"}, 409)
+        try:        # off the event loop: the page stays answered while the proof runs
+            doc = await run_in_threadpool(explorer.check, data["text"])
+        finally:
+            explorer.busy.release()
+        return JSONResponse(doc)
+
+    async def save(request: Request):
+        no = refused(request)
+        if no:
+            return no
+        data, bad = await body(request)
+        if bad:
+            return bad
+        if not isinstance(data.get("text"), str):
+            return JSONResponse({"message": "send {\"text\": the model's text}"}, 400)
+        try:
+            _write(explorer.model, data["text"])
+        except OSError as exc:
+            return JSONResponse({"message": f"{explorer.model}: cannot write: "
+                                            f"{exc.strerror or exc}"}, 500)
+        return JSONResponse({"message": f"saved {explorer.model}"})
+
+    app = Starlette(routes=[
+        Route("/", index),
+        Route("/api/model", get_model),
+        Route("/api/open", open_model, methods=["POST"]),
+        Route("/api/check", check, methods=["POST"]),
+        Route("/api/save", save, methods=["POST"]),
+    ])
+    app.state.token = token
+    app.state.explorer = explorer
+    return app
+
+
+#: the page loads nothing from anywhere: its script and style are inline, and it talks only
+#: to this server
+CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
+       "connect-src 'self'; img-src data:; base-uri 'none'; form-action 'none'")
+
+
+def _host_and_port(host: str) -> tuple[str, str]:
+    """``127.0.0.1:8421`` -> (``127.0.0.1``, ``8421``); ``[::1]:80`` -> (``[::1]``, ``80``)."""
+    if host.startswith("["):
+        name, _, rest = host.partition("]")
+        return name + "]", rest[1:] if rest.startswith(":") else ""
+    name, colon, given_port = host.partition(":")
+    return name, given_port if colon else ""
+
+
+def _write(path: Path, text: str) -> None:
+    """Replace ``path``'s content by ``text`` in one step (a crash leaves the old file)."""
+    import os
+    tmp = path.with_name(f".{path.name}.dl-serve.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
