@@ -174,6 +174,7 @@ function renderNode(name, node) {
 }
 
 function showResult(doc) {
+  document.body.dataset.checks = Number(document.body.dataset.checks || 0) + 1;
   const errors = $("errors");
   errors.replaceChildren(...doc.errors.map((e) => {
     const li = el("li", {"data-line": e.line, "data-col": e.col}, e.message);

@@ -1,0 +1,148 @@
+"""``dl serve``: the web app through Starlette's TestClient (no network, no browser).
+
+The app only forwards to the pipeline: a broken variant of intermediate (one conjunct of the
+loop's @invariant weakened) is open with a counterexample, the model's own text is proved, and
+the second check says which obligations changed.  Who may talk to it (localhost, the token),
+bad input (the reader's line:col), and that nothing is written unless Save is pressed.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("starlette")
+pytest.importorskip("httpx")
+
+from starlette.testclient import TestClient  # noqa: E402
+
+from dl.serve.app import create_app  # noqa: E402
+from dl.serve import command  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+MODEL = ROOT / "models" / "intermediate.kyx"
+PROOF = ROOT / "proofs" / "intermediate.py"
+GOOD = "                 & ldx^2+ldy^2=1 & ly-fy>=minfd"      # in the loop's @invariant
+WEAK = "                 & ldx^2+ldy^2<=1 & ly-fy>=minfd"
+
+
+def broken_text() -> str:
+    text = MODEL.read_text(encoding="utf-8")
+    assert text.count(GOOD) == 1
+    return text.replace(GOOD, WEAK)
+
+
+@pytest.fixture()
+def client(tmp_path):
+    app = create_app(MODEL, PROOF, token="t0ken", cache_dir=str(tmp_path / "cache"))
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        c.headers["X-DL-Token"] = "t0ken"
+        yield c
+
+
+def test_the_page_is_self_contained(client):
+    r = client.get("/?token=t0ken")
+    assert r.status_code == 200
+    page = r.text
+    assert "<textarea" in page and 'id="check"' in page
+    for outside in ("http://", "https://", "//cdn", "<link", "src="):
+        assert outside not in page, outside
+    assert "default-src 'none'" in r.headers["content-security-policy"]
+
+
+def test_the_model_is_shown(client):
+    m = client.get("/api/model").json()
+    assert m["name"] == "intermediate" and m["text"] == MODEL.read_text(encoding="utf-8")
+    assert m["proof"].endswith("intermediate.py")
+
+
+def test_a_weakened_invariant_is_open_then_fixed_it_is_proved(client):
+    broken = client.post("/api/check", json={"text": broken_text()}).json()
+    (entry,) = broken["entries"]
+    assert entry["status"] == "open"
+    failing = [o for o in entry["obligations"] if o["status"] != "proved"]
+    assert failing and "cut 1" in failing[0]["label"]
+    assert failing[0]["counterexample"]          # exact values, checked by the pipeline
+    assert broken["errors"] == []
+
+    fixed = client.post("/api/check", json={"text": MODEL.read_text(encoding="utf-8")}).json()
+    (entry,) = fixed["entries"]
+    assert entry["status"] == "proved", entry["message"]
+    assert failing[0]["label"] in entry["changed"]
+    o = next(o for o in entry["obligations"] if o["label"] == failing[0]["label"])
+    assert (o["before"], o["status"]) == ("open", "proved")
+    # the weakened conjunct's own obligation is gone with it
+    assert any("ldx^2 + ldy^2 <= 1" in g for g in entry["gone"])
+
+
+def test_parse_errors_come_with_the_readers_line_and_col(client):
+    text = MODEL.read_text(encoding="utf-8").replace("lv'=la,", "lv'=la,,")
+    doc = client.post("/api/check", json={"text": text}).json()
+    (error,) = doc["errors"]
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if "lv'=la,," in s)
+    assert error["line"] == line and error["col"] > 0
+    assert error["message"].startswith(f"{command_shown()}:{line}:{error['col']}: ")
+    assert doc["entries"][0]["status"] == "error"
+    whole = client.post("/api/check", json={"text": "garbage"}).json()
+    assert whole["errors"][0]["line"] == 1 and whole["errors"][0]["col"] == 1
+    assert "dl-serve-" not in whole["errors"][0]["message"]   # never the temporary path
+
+
+def command_shown() -> str:
+    from dl.serve.check import _shown
+    return _shown(MODEL)
+
+
+def test_nothing_is_written_unless_saved(tmp_path):
+    model = tmp_path / "models" / "m.kyx"
+    model.parent.mkdir()
+    original = "ArchiveEntry \"x\"\nProblem x>0 -> [x:=x+1;]x>0 End.\nEnd.\n"
+    model.write_text(original, encoding="utf-8")
+    app = create_app(model, None, token="t", cache_dir=str(tmp_path / "cache"))
+    with TestClient(app, base_url="http://127.0.0.1", headers={"X-DL-Token": "t"}) as c:
+        edited = original.replace("x+1", "x-1")
+        doc = c.post("/api/check", json={"text": edited}).json()
+        assert doc["entries"][0]["status"] != "proved"
+        assert model.read_text(encoding="utf-8") == original
+        assert c.post("/api/save", json={"text": edited}).status_code == 200
+        assert model.read_text(encoding="utf-8") == edited
+
+
+@pytest.mark.parametrize("host", ["evil.example", "evil.example:80", "127.0.0.2",
+                                  "localhost.evil.example"])
+def test_other_hosts_are_refused(client, host):
+    assert client.get("/api/model", headers={"Host": host}).status_code == 403
+
+
+def test_the_token_is_required(client):
+    assert client.get("/api/model", headers={"X-DL-Token": "wrong"}).status_code == 403
+    assert client.get("/?token=wrong").status_code == 403
+    assert client.post("/api/check", json={"text": "x"},
+                       headers={"X-DL-Token": ""}).status_code == 403
+    assert client.post("/api/save", json={"text": "x"},
+                       headers={"X-DL-Token": "wrong"}).status_code == 403
+
+
+def test_a_check_while_one_runs_is_refused(client):
+    explorer = client.app.state.explorer
+    assert explorer.busy.acquire(blocking=False)
+    try:
+        r = client.post("/api/check", json={"text": MODEL.read_text(encoding="utf-8")})
+        assert r.status_code == 409
+    finally:
+        explorer.busy.release()
+
+
+def test_bad_requests(client):
+    assert client.post("/api/check", content=b"not json").status_code == 400
+    assert client.post("/api/check", json={"text": 3}).status_code == 413
+    assert client.post("/api/check", json={"text": "x" * 1_000_001}).status_code == 413
+    assert client.post("/api/open", json={"name": "/etc/passwd"}).status_code == 404
+
+
+def test_only_loopback_addresses_are_accepted(capsys):
+    from dl.cli import main
+    assert main(["serve", "intermediate", "--host", "0.0.0.0"]) == 2
+    assert "loopback only" in capsys.readouterr().err
+    assert main(["serve", "no_such_model"]) == 2
+    assert command.LOOPBACK == ("127.0.0.1", "localhost", "::1")
