@@ -1,0 +1,112 @@
+"""``dl serve`` end to end in headless Chromium: a student opens a broken variant of
+intermediate (one conjunct of the loop's @invariant weakened, ``ldx^2+ldy^2<=1``), sees it
+red with a counterexample, fixes the invariant in the page by typing, presses Check, and sees
+it green — and the page asked nothing of any server but dl serve's.
+
+The server is the real command (``python -m dl serve FILE --port 0``) on a free localhost
+port; the browser is driven over the DevTools pipe (tests/browser.py).  Skipped only where
+this machine has no Chromium.  Waits are hang guards, never timing assertions.
+"""
+from __future__ import annotations
+
+import json
+import os
+import select
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("starlette")
+pytest.importorskip("uvicorn")
+
+from browser import Browser, chromium  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+GOOD = "                 & ldx^2+ldy^2=1 & ly-fy>=minfd"      # in the loop's @invariant
+WEAK = "                 & ldx^2+ldy^2<=1 & ly-fy>=minfd"
+GUARD = 300.0          # seconds: a hang guard for a loaded machine, not a time limit
+
+
+@pytest.fixture()
+def server(tmp_path):
+    """``dl serve`` on the broken variant, in a project of its own (models/, proofs/)."""
+    (tmp_path / "models").mkdir()
+    (tmp_path / "proofs").mkdir()
+    text = (ROOT / "models" / "intermediate.kyx").read_text(encoding="utf-8")
+    assert text.count(GOOD) == 1
+    model = tmp_path / "models" / "intermediate.kyx"
+    model.write_text(text.replace(GOOD, WEAK), encoding="utf-8")
+    shutil.copy(ROOT / "proofs" / "intermediate.py", tmp_path / "proofs" / "intermediate.py")
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(tmp_path / "home")}
+    proc = subprocess.Popen([sys.executable, "-m", "dl", "serve", str(model), "--port", "0"],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + GUARD
+        while url is None and time.monotonic() < deadline:
+            ready, _, _ = select.select([proc.stdout], [], [], 5)
+            line = proc.stdout.readline() if ready else ""
+            if ready and not line:
+                pytest.fail(f"dl serve ended (exit {proc.wait()})")
+            if "http://127.0.0.1:" in line:
+                url = line.split(" at ", 1)[1].strip()
+        assert url, "dl serve printed no address (hang guard)"
+        yield url, model
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.fixture()
+def browser():
+    executable = chromium()
+    if executable is None:
+        pytest.skip("no Chromium on this machine (apt-get install chromium): the browser "
+                    "test of dl serve cannot run")
+    b = Browser(executable, guard=GUARD)
+    try:
+        yield b
+    finally:
+        b.close()
+
+
+def test_a_student_fixes_the_invariant_and_watches_it_turn_green(server, browser):
+    url, model = server
+    browser.open(url)
+    checks = "Number(document.body.dataset.checks || 0)"
+    # the page checks the model when it opens: red, the failing step with a counterexample
+    browser.wait_for(f"{checks} >= 1")
+    assert browser.evaluate("document.getElementById('verdict').dataset.status") == "open"
+    failing = browser.evaluate("[...document.querySelectorAll('li.open')].map(li => "
+                               "li.textContent).join('\\n')")
+    assert "cut 1" in failing and "dI init" in failing
+    assert browser.evaluate("document.querySelector('li.open table.cex') !== null")
+
+    # the student selects the weakened "<=" in the invariant and types "="
+    at = browser.evaluate(f"document.getElementById('text').value.indexOf({json.dumps(WEAK)})")
+    assert at >= 0
+    start = at + WEAK.index("<=")
+    browser.evaluate(f"(() => {{ const t = document.getElementById('text'); t.focus(); "
+                     f"t.setSelectionRange({start}, {start + 2}); }})()")
+    browser.type_text("=")
+    assert GOOD in browser.evaluate("document.getElementById('text').value")
+    browser.click("#check")
+    browser.wait_for(f"{checks} >= 2")
+    assert browser.evaluate("document.getElementById('verdict').dataset.status") == "proved"
+    assert browser.evaluate("document.querySelectorAll('li.open, li.error').length") == 0
+    assert "was open" in browser.evaluate("document.getElementById('result').textContent")
+
+    # nothing was loaded from anywhere else, and the file was not written (no Save)
+    origin = url.split("/?", 1)[0]
+    urls = browser.requested_urls()
+    assert urls and all(u.startswith(origin + "/") for u in urls), urls
+    assert WEAK in model.read_text(encoding="utf-8")
