@@ -146,3 +146,70 @@ def test_only_loopback_addresses_are_accepted(capsys):
     assert "loopback only" in capsys.readouterr().err
     assert main(["serve", "no_such_model"]) == 2
     assert command.LOOPBACK == ("127.0.0.1", "localhost", "::1")
+
+
+# ───────────────────────── stepping rule by rule ─────────────────────────
+
+SMALL = "ArchiveEntry \"s\"\nProblem x>0 -> [x:=x+1;]x>0 End.\nEnd.\n"
+
+
+@pytest.fixture()
+def small(tmp_path):
+    model = tmp_path / "s.kyx"
+    model.write_text(SMALL, encoding="utf-8")
+    app = create_app(model, None, token="t", cache_dir=str(tmp_path / "cache"))
+    with TestClient(app, base_url="http://127.0.0.1", headers={"X-DL-Token": "t"}) as c:
+        yield c
+
+
+def test_stepping_applies_kernel_rules_until_no_subgoal_is_left(small):
+    st = small.post("/api/step/start", json={"text": SMALL, "index": 0}).json()
+    assert st["subgoals"] == [{"ante": [], "succ": [{"pos": 1, "text": "x > 0 -> [x := x + 1;]x > 0"}]}]
+    rules = small.post("/api/step/rules", json={"goal": 0, "pos": 1}).json()["rules"]
+    implyR = next(r for r in rules if r["rule"] == "implyR")
+    assert implyR["premises"] == [{"ante": [{"pos": -1, "text": "x > 0"}],
+                                   "succ": [{"pos": 1, "text": "[x := x + 1;]x > 0"}]}]
+    assert "andR" not in [r["rule"] for r in rules]           # only the rules that apply
+    st = small.post("/api/step/apply", json={"goal": 0, "rule": "implyR", "pos": 1}).json()
+    st = small.post("/api/step/apply", json={"goal": 0, "rule": "assignb", "pos": 1}).json()
+    assert st["subgoals"][0]["succ"][0]["text"] == "x + 1 > 0"
+    st = small.post("/api/step/apply", json={"goal": 0, "rule": "qe"}).json()
+    assert st["closed"] and st["subgoals"] == [] and st["steps"] == 3
+    st = small.post("/api/step/undo", json={}).json()
+    assert not st["closed"] and len(st["subgoals"]) == 1
+
+
+def test_stepping_refuses_what_the_kernel_refuses(small):
+    small.post("/api/step/start", json={"text": SMALL, "index": 0})
+    r = small.post("/api/step/apply", json={"goal": 0, "rule": "andR", "pos": 1})
+    assert r.status_code == 422 and "position 1" in r.json()["message"]
+    r = small.post("/api/step/apply", json={"goal": 0, "rule": "qe"})
+    assert r.status_code == 422             # [x:=x+1]x>0 is not arithmetic: nothing closed
+    r = small.post("/api/step/apply", json={"goal": 0, "rule": "loop", "pos": 1,
+                                            "formula": "x >"})
+    assert r.status_code == 422 and (r.json()["line"], r.json()["col"]) == (1, 4)
+    assert small.post("/api/step/apply", json={"goal": 7, "rule": "implyR",
+                                               "pos": 1}).status_code == 422
+    assert small.post("/api/step/apply", json={"goal": 0, "rule": "qe_admit",
+                                               "pos": 1}).status_code == 422
+    st = small.post("/api/step/undo", json={}).json()
+    assert st["steps"] == 0 and len(st["subgoals"]) == 1        # nothing was applied
+
+
+def test_stepping_a_text_that_does_not_parse_says_where(small):
+    r = small.post("/api/step/start", json={"text": "garbage", "index": 0})
+    assert r.status_code == 422 and ":1:1: " in r.json()["message"]
+    assert small.post("/api/step/rules", json={"goal": 0, "pos": 1}).status_code == 409
+
+
+def test_stepping_intermediate_with_the_papers_invariant(client):
+    text = MODEL.read_text(encoding="utf-8")
+    client.post("/api/step/start", json={"text": text, "index": 0})
+    client.post("/api/step/apply", json={"goal": 0, "rule": "implyR", "pos": 1})
+    inv = ("A>0 & B>0 & T>0 & minr>0 & minfd>0 & maxfd>minfd & ldy>=0 & lv>=0 & "
+           "ldx^2+ldy^2=1 & ly-fy>=minfd & (lx-fx)^2+(ly-minfd-fy)^2<=(maxfd-minfd)^2")
+    st = client.post("/api/step/apply", json={"goal": 0, "rule": "loop", "pos": 1,
+                                              "formula": inv}).json()
+    assert len(st["subgoals"]) == 3                        # Init, Step, Post
+    st = client.post("/api/step/apply", json={"goal": 0, "rule": "qe"}).json()
+    assert len(st["subgoals"]) == 2                        # Init is real arithmetic

@@ -5,6 +5,9 @@
     POST /api/open        {"name"}: open another model of the project (by name only)
     POST /api/check       {"text"}: verify the text through the pipeline (``dl.serve.check``)
     POST /api/save        {"text"}: write the text to the model's file (only when asked)
+    POST /api/step/start  {"text", "index"}: step that entry's proof by hand (``dl.serve.steps``)
+    POST /api/step/rules  {"goal", "pos"}: the kernel rules that apply there, with premises
+    POST /api/step/apply  {"goal", "rule", "pos", "formula"}: apply one; /api/step/undo
 
 Who may use it: the server listens on localhost only (``dl.serve.command`` refuses other
 addresses), answers only requests whose ``Host`` is that address (a web page elsewhere cannot
@@ -50,6 +53,7 @@ class Explorer:
     def open(self, model: Path, proof: Path | None) -> None:
         self.model, self.proof = model, proof
         self.last: dict | None = None
+        self.stepper = None                  # dl.serve.steps.Stepper, once asked for
 
     def describe(self) -> dict:
         from dl.verify import read_input
@@ -176,12 +180,35 @@ def create_app(model: Path, proof: Path | None, *, token: str | None = None,
                                             f"{exc.strerror or exc}"}, 500)
         return JSONResponse({"message": f"saved {explorer.model}"})
 
+    async def step(request: Request):
+        """The stepping endpoints: each runs off the event loop, one at a time."""
+        no = refused(request)
+        if no:
+            return no
+        data, bad = await body(request)
+        if bad:
+            return bad
+        action = request.path_params["action"]
+        if action not in ("start", "rules", "apply", "undo"):
+            return JSONResponse({"message": f"no step action {action!r}"}, 404)
+        if action != "start" and explorer.stepper is None:
+            return JSONResponse({"message": "start stepping first"}, 409)
+        if not explorer.busy.acquire(blocking=False):
+            return JSONResponse({"message": "a check is running; wait for it"}, 409)
+        try:
+            return JSONResponse(await run_in_threadpool(_step, explorer, action, data))
+        except StepRefused as exc:
+            return JSONResponse(exc.data, 422)
+        finally:
+            explorer.busy.release()
+
     app = Starlette(routes=[
         Route("/", index),
         Route("/api/model", get_model),
         Route("/api/open", open_model, methods=["POST"]),
         Route("/api/check", check, methods=["POST"]),
         Route("/api/save", save, methods=["POST"]),
+        Route("/api/step/{action}", step, methods=["POST"]),
     ])
     app.state.token = token
     app.state.explorer = explorer
@@ -192,6 +219,50 @@ def create_app(model: Path, proof: Path | None, *, token: str | None = None,
 #: to this server
 CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
        "connect-src 'self'; img-src data:; base-uri 'none'; form-action 'none'")
+
+
+class StepRefused(Exception):
+    """A step that cannot be taken: ``data`` is the page's message (with ``line``/``col``
+    for a formula that does not parse)."""
+
+    def __init__(self, data: dict) -> None:
+        super().__init__(data["message"])
+        self.data = data
+
+
+def _step(explorer: Explorer, action: str, data: dict) -> dict:
+    from dl.kernel import RuleError
+    from dl.parse import DefinitionError, ParseError
+    from dl.serve.check import read_text
+    from dl.serve.steps import Stepper
+    try:
+        if action == "start":
+            archive, error = read_text(data.get("text") or "", explorer.model)
+            if error:
+                raise StepRefused({"message": error})
+            index = data.get("index", 0)
+            if not isinstance(index, int) or not 0 <= index < len(archive.entries):
+                raise StepRefused({"message": f"no entry at position {index!r}"})
+            entry = archive.entries[index]
+            if getattr(entry, "error", None):
+                raise StepRefused({"message": str(entry.error)})
+            explorer.stepper = Stepper(entry.expanded_problem(), explorer.timeout)
+            return explorer.stepper.state()
+        stepper = explorer.stepper
+        if action == "rules":
+            return {"rules": stepper.applicable(data.get("goal"), data.get("pos"))}
+        if action == "apply":
+            formula = data.get("formula") or ""
+            if not isinstance(formula, str):
+                raise StepRefused({"message": "the formula must be text"})
+            return stepper.apply(data.get("goal"), str(data.get("rule")), data.get("pos"),
+                                 formula)
+        return stepper.undo()
+    except ParseError as exc:
+        line, col = getattr(exc, "line", 0), getattr(exc, "col", 0)
+        raise StepRefused({"message": str(exc), "line": line, "col": col}) from None
+    except (RuleError, DefinitionError) as exc:
+        raise StepRefused({"message": str(exc)}) from None
 
 
 def _host_and_port(host: str) -> tuple[str, str]:

@@ -51,6 +51,19 @@ def check_text(text: str, model: Path, proof: Path | None, timeout: float = 10.0
     return doc
 
 
+def read_text(text: str, model: Path):
+    """``text`` read as ``model``'s archive by the reader (:func:`dl.verify.read_archive`):
+    (archive, None) or (None, the reader's ``file:line:col: message``)."""
+    from dl.verify import read_archive
+    with tempfile.TemporaryDirectory(prefix="dl-serve-") as folder:
+        path = Path(folder) / model.name
+        path.write_text(text, encoding="utf-8")
+        archive, failed = read_archive(str(path))
+    if failed is not None:
+        return None, failed.error.replace(str(path), _shown(model))
+    return archive, None
+
+
 def _shown(path: Path) -> str:
     """A path as a user would write it (as ``dl verify`` prints it): relative to the working
     directory when inside it."""

@@ -46,6 +46,13 @@ PAGE = """<!DOCTYPE html>
   table.cex { border-collapse: collapse; font: 12px monospace; margin: .2em 0; }
   table.cex td { border: 1px solid #ddd; padding: 0 .4em; }
   summary { cursor: pointer; }
+  #stepper .goal { border: 1px solid #bbb; border-radius: 4px; padding: .4em; margin: .5em 0; }
+  #stepper .fml { font: 13px monospace; cursor: pointer; padding: 0 .2em; overflow-wrap: anywhere; }
+  #stepper .fml:hover, #stepper .fml.picked { background: #e3f2fd; }
+  #stepper .turnstile { font-weight: 700; margin: .2em 0; }
+  #stepper .rules button { margin: .15em; font: 12px monospace; }
+  #stepper .premise { font: 12px monospace; color: #555; margin-left: 1em; overflow-wrap: anywhere; }
+  #steperror { color: #c62828; font-family: monospace; }
 </style>
 </head>
 <body>
@@ -65,7 +72,14 @@ PAGE = """<!DOCTYPE html>
     <ul id="errors" aria-live="polite"></ul>
     <div class="how" id="how"></div>
   </section>
-  <section id="right" aria-live="polite"><div id="result"></div></section>
+  <section id="right" aria-live="polite"><div id="result"></div>
+    <div id="stepper" hidden>
+      <h2 style="font-size:1em">Step by hand <button id="undo">Undo</button>
+        <span class="how">every step is a kernel rule application; Check gives the verdict</span></h2>
+      <div id="steperror"></div>
+      <div id="goals"></div>
+    </div>
+  </section>
 </main>
 <script>
 "use strict";
@@ -198,6 +212,11 @@ function showResult(doc) {
                    el("div", {class: "how"}, e.method + " \\u2014 " + ok + "/" + n + " obligations proved"));
     if (e.changed.length) box.append(el("div", {class: "was"}, "changed since the last check: " + e.changed.join("; ")));
     if (e.message && e.status !== "proved") box.append(el("div", {class: "message"}, e.message));
+    if (!e.input_error) {
+      const b = el("button", {class: "step-start", "data-index": e.index}, "Step by hand");
+      b.addEventListener("click", () => startSteps(e.index));
+      box.append(b);
+    }
     const root = tree(e.obligations);
     const ul = el("ul", {class: "tree"});
     for (const [name, c] of root.children) ul.append(renderNode(name, c));
@@ -234,6 +253,66 @@ async function check() {
   }
 }
 
+// ── stepping: the server applies kernel rules; the page shows subgoals and rule choices ──
+async function stepCall(action, body) {
+  $("steperror").textContent = "";
+  try { return await call("/api/step/" + action, body); }
+  catch (e) { $("steperror").textContent = e.message; return null; }
+}
+
+async function startSteps(index) {
+  const st = await stepCall("start", {text: $("text").value, index});
+  if (st) { $("stepper").hidden = false; showGoals(st); }
+}
+
+function showGoals(st) {
+  const goals = $("goals");
+  goals.replaceChildren();
+  if (st.closed) goals.append(el("div", {class: "proved", id: "closed"},
+                                 el("span", {class: "badge"}, "no subgoals left"),
+                                 " after " + st.steps + " steps"));
+  st.subgoals.forEach((g, i) => {
+    const box = el("div", {class: "goal", "data-goal": i}, el("div", {class: "how"}, "subgoal " + (i + 1)));
+    const line = (f) => {
+      const d = el("div", {class: "fml", "data-pos": f.pos}, f.pos + ":  " + f.text);
+      d.addEventListener("click", () => showRules(i, f.pos, d));
+      return d;
+    };
+    box.append(...g.ante.map(line), el("div", {class: "turnstile"}, "\u22a2"), ...g.succ.map(line));
+    const qe = el("button", {class: "qe"}, "qe (real arithmetic, z3)");
+    qe.addEventListener("click", async () => { const s = await stepCall("apply", {goal: i, rule: "qe"}); if (s) showGoals(s); });
+    box.append(el("div", {class: "rules"}), qe);
+    goals.append(box);
+  });
+}
+
+async function showRules(goal, pos, line) {
+  document.querySelectorAll("#stepper .fml.picked").forEach((x) => x.classList.remove("picked"));
+  line.classList.add("picked");
+  const data = await stepCall("rules", {goal, pos});
+  if (!data) return;
+  const where = line.parentElement.querySelector(".rules");
+  where.replaceChildren(el("div", {class: "how"}, "rules at " + pos + ":"));
+  for (const r of data.rules) {
+    const b = el("button", {"data-rule": r.rule}, r.rule);
+    const apply = async (formula) => {
+      const s = await stepCall("apply", {goal, rule: r.rule, pos, formula});
+      if (s) showGoals(s);
+    };
+    if (r.needs) {
+      const input = el("input", {placeholder: r.needs, size: 40, "data-for": r.rule});
+      b.addEventListener("click", () => apply(input.value));
+      where.append(el("div", {}, b, " ", input));
+    } else {
+      b.addEventListener("click", () => apply(""));
+      const premises = r.premises.map((p) => el("div", {class: "premise"},
+          (p.ante.map((f) => f.text).join(", ") || "") + "  \u22a2  " + p.succ.map((f) => f.text).join(", ")));
+      where.append(el("div", {}, b, r.premises.length ? "" : " (closes the goal)", ...premises));
+    }
+  }
+}
+
+$("undo").addEventListener("click", async () => { const s = await stepCall("undo", {}); if (s) showGoals(s); });
 $("check").addEventListener("click", check);
 $("save").addEventListener("click", async () => {
   if (!confirm("Write this text to " + $("file").textContent + "?")) return;
