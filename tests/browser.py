@@ -104,7 +104,8 @@ class Browser:
         return result["result"].get("value")
 
     def wait_for(self, expression: str, guard: float | None = None):
-        """Poll ``expression`` until it is truthy; its value.  Bounded by a hang guard."""
+        """Poll ``expression`` until it is truthy; its value.  Bounded by a hang guard.  (A DOM
+        node comes back as ``{}``, which is false: ask ``!!node``.)"""
         deadline = time.monotonic() + (guard or self.guard)
         while time.monotonic() < deadline:
             try:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+from contextlib import contextmanager
 import select
 import shutil
 import subprocess
@@ -31,19 +32,12 @@ WEAK = "                 & ldx^2+ldy^2<=1 & ly-fy>=minfd"
 GUARD = 300.0          # seconds: a hang guard for a loaded machine, not a time limit
 
 
-@pytest.fixture()
-def server(tmp_path):
-    """``dl serve`` on the broken variant, in a project of its own (models/, proofs/)."""
-    (tmp_path / "models").mkdir()
-    (tmp_path / "proofs").mkdir()
-    text = (ROOT / "models" / "intermediate.kyx").read_text(encoding="utf-8")
-    assert text.count(GOOD) == 1
-    model = tmp_path / "models" / "intermediate.kyx"
-    model.write_text(text.replace(GOOD, WEAK), encoding="utf-8")
-    shutil.copy(ROOT / "proofs" / "intermediate.py", tmp_path / "proofs" / "intermediate.py")
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(tmp_path / "home")}
+@contextmanager
+def _serve(folder: Path, model: Path):
+    """``python -m dl serve MODEL --port 0`` in ``folder``; its address (with the token)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(folder / "home")}
     proc = subprocess.Popen([sys.executable, "-m", "dl", "serve", str(model), "--port", "0"],
-                            cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            cwd=folder, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
         url = None
@@ -56,7 +50,7 @@ def server(tmp_path):
             if "http://127.0.0.1:" in line:
                 url = line.split(" at ", 1)[1].strip()
         assert url, "dl serve printed no address (hang guard)"
-        yield url, model
+        yield url
     finally:
         proc.terminate()
         try:
@@ -64,6 +58,20 @@ def server(tmp_path):
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+@pytest.fixture()
+def server(tmp_path):
+    """``dl serve`` on the broken variant, in a project of its own (models/, proofs/)."""
+    (tmp_path / "models").mkdir()
+    (tmp_path / "proofs").mkdir()
+    text = (ROOT / "models" / "intermediate.kyx").read_text(encoding="utf-8")
+    assert text.count(GOOD) == 1
+    model = tmp_path / "models" / "intermediate.kyx"
+    model.write_text(text.replace(GOOD, WEAK), encoding="utf-8")
+    shutil.copy(ROOT / "proofs" / "intermediate.py", tmp_path / "proofs" / "intermediate.py")
+    with _serve(tmp_path, model) as url:
+        yield url, model
 
 
 @pytest.fixture()
@@ -110,3 +118,26 @@ def test_a_student_fixes_the_invariant_and_watches_it_turn_green(server, browser
     urls = browser.requested_urls()
     assert urls and all(u.startswith(origin + "/") for u in urls), urls
     assert WEAK in model.read_text(encoding="utf-8")
+
+
+SMALL = "ArchiveEntry \"s\"\nProblem x>0 -> [x:=x+1;]x>0 End.\nEnd.\n"
+
+
+def test_a_student_steps_a_proof_rule_by_rule(tmp_path, browser):
+    model = tmp_path / "s.kyx"
+    model.write_text(SMALL, encoding="utf-8")
+    with _serve(tmp_path, model) as url:
+        browser.open(url)
+        browser.wait_for("Number(document.body.dataset.checks || 0) >= 1")
+        browser.click("button.step-start")
+        browser.wait_for("!!document.querySelector('#goals .fml[data-pos=\"1\"]')")
+        for rule in ("implyR", "assignb"):
+            browser.click("#goals .fml[data-pos=\"1\"]")
+            browser.wait_for(f"!!document.querySelector('#goals button[data-rule=\"{rule}\"]')")
+            browser.click(f"#goals button[data-rule=\"{rule}\"]")
+            browser.wait_for("!document.querySelector('#goals .rules button')")
+        assert browser.evaluate("document.querySelector('#goals .fml[data-pos=\"1\"]')"
+                                ".textContent").endswith("x + 1 > 0")
+        browser.click("#goals button.qe")
+        browser.wait_for("!!document.getElementById('closed')")
+        assert browser.evaluate("document.getElementById('steperror').textContent") == ""

@@ -261,8 +261,10 @@ async function stepCall(action, body) {
 }
 
 async function startSteps(index) {
+  $("stepper").hidden = false;             // also to show why it could not start
+  $("goals").replaceChildren();
   const st = await stepCall("start", {text: $("text").value, index});
-  if (st) { $("stepper").hidden = false; showGoals(st); }
+  if (st) showGoals(st);
 }
 
 function showGoals(st) {
