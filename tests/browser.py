@@ -119,8 +119,9 @@ class Browser:
 
     def click(self, selector: str) -> None:
         """A real mouse click at the middle of the element (as a student clicks)."""
-        box = self.evaluate(f"(() => {{ const r = document.querySelector({json.dumps(selector)})"
-                            f".getBoundingClientRect(); return [r.x + r.width / 2, "
+        box = self.evaluate(f"(() => {{ const e = document.querySelector({json.dumps(selector)}); "
+                            f"e.scrollIntoView({{block: 'center'}}); "
+                            f"const r = e.getBoundingClientRect(); return [r.x + r.width / 2, "
                             f"r.y + r.height / 2]; }})()")
         for kind in ("mousePressed", "mouseReleased"):
             self.send("Input.dispatchMouseEvent", {"type": kind, "x": box[0], "y": box[1],

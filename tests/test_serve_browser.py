@@ -97,7 +97,7 @@ def test_a_student_fixes_the_invariant_and_watches_it_turn_green(server, browser
     failing = browser.evaluate("[...document.querySelectorAll('li.open')].map(li => "
                                "li.textContent).join('\\n')")
     assert "cut 1" in failing and "dI init" in failing
-    assert browser.evaluate("document.querySelector('li.open table.cex') !== null")
+    assert browser.evaluate("document.querySelector('li.open .cex') !== null")
 
     # the student selects the weakened "<=" in the invariant and types "="
     at = browser.evaluate(f"document.getElementById('text').value.indexOf({json.dumps(WEAK)})")

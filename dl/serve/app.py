@@ -78,8 +78,9 @@ def _how(proof: Path | None) -> str:
     if proof is None:
         return ("No proof script: each entry is proved by its own Bellerophon tactic, else by "
                 "auto from the @invariant annotations of its loops and ODEs.")
-    return (f"Proved by the proof script {proof.name} (as dl verify does).  Edit the model "
-            f"here; the script is run on your text.")
+    return (f"Proved by the proof script {proof.name} (as dl verify does), run on your text: "
+            f"what the script reads from the model follows your edits (intermediate's loop "
+            f"invariant is the loop's @invariant annotation), what it states itself does not.")
 
 
 def create_app(model: Path, proof: Path | None, *, token: str | None = None,

@@ -101,19 +101,19 @@ def input_errors(doc: dict, shown: str) -> list[dict]:
 
 
 def compare(before: dict | None, after: dict) -> None:
-    """Mark in ``after`` what changed since ``before`` (both from :func:`check_text`): each
-    obligation gets ``"before"`` (its status in the previous check, by entry position and
-    label; ``null`` if it is new) and each entry ``"changed"`` (the labels whose status
-    changed, and ``"gone"`` the labels no longer there)."""
+    """Mark in ``after`` what changed since ``before`` (both from :func:`check_text`): when
+    the entry (by position) was checked before, each obligation gets ``"before"`` (its status
+    then, by label; ``null`` if it is new), and each entry gets ``"changed"`` (the labels
+    whose status changed) and ``"gone"`` (the labels no longer there)."""
     old = {}
     for e in (before or {}).get("entries", []):
         old[e["index"]] = {o["label"]: o["status"] for o in e["obligations"]}
     for e in after.get("entries", []):
         previous = old.get(e["index"])
         labels = set()
-        for o in e["obligations"]:
-            o["before"] = previous.get(o["label"]) if previous is not None else None
-            if previous is not None and o["before"] != o["status"]:
+        for o in e["obligations"] if previous is not None else ():
+            o["before"] = previous.get(o["label"])
+            if o["before"] != o["status"]:
                 labels.add(o["label"])
         e["changed"] = sorted(labels)
         e["gone"] = sorted(set(previous or {}) - {o["label"] for o in e["obligations"]})

@@ -31,9 +31,8 @@ PAGE = """<!DOCTYPE html>
   .how { color: #555; font-size: .9em; margin: .3em 0; }
   .badge { display: inline-block; padding: 0 .5em; border-radius: 3px; color: #fff;
            font-weight: 600; font-size: .85em; }
-  .proved > .badge, .badge.proved { background: #1a7f37; }
-  .open > .badge, .badge.open, .refuted > .badge, .badge.refuted,
-  .error > .badge, .badge.error { background: #c62828; }
+  .badge.proved { background: #1a7f37; }
+  .badge.open, .badge.refuted, .badge.error { background: #c62828; }
   .badge.checking { background: #777; }
   #errors li { color: #c62828; cursor: pointer; font-family: monospace; }
   .entry { border: 1px solid #ddd; border-radius: 4px; padding: .5em; margin-bottom: 1em; }
@@ -43,8 +42,8 @@ PAGE = """<!DOCTYPE html>
   .reason { color: #555; font-size: .85em; overflow-wrap: anywhere; }
   .changed { outline: 2px solid #f9a825; }
   .was { color: #8a6d00; font-size: .8em; }
-  table.cex { border-collapse: collapse; font: 12px monospace; margin: .2em 0; }
-  table.cex td { border: 1px solid #ddd; padding: 0 .4em; }
+  .cex { display: flex; flex-wrap: wrap; gap: .2em .8em; font: 12px monospace; margin: .2em 0;
+         padding: .2em .4em; background: #fff4f4; border: 1px solid #f3caca; }
   summary { cursor: pointer; }
   #stepper .goal { border: 1px solid #bbb; border-radius: 4px; padding: .4em; margin: .5em 0; }
   #stepper .fml { font: 13px monospace; cursor: pointer; padding: 0 .2em; overflow-wrap: anywhere; }
@@ -157,24 +156,28 @@ function changedIn(node) {
 }
 
 function counterexample(cex) {
-  const t = el("table", {class: "cex"});
-  for (const [k, v] of Object.entries(cex)) t.append(el("tr", {}, el("td", {}, k), el("td", {}, v)));
-  return t;
+  const d = el("div", {class: "cex", title: "a counterexample to this obligation (exact rationals)"});
+  for (const [k, v] of Object.entries(cex)) d.append(el("span", {}, k + " = " + v));
+  return d;
 }
 
 function renderNode(name, node) {
   const status = worst(node);
   const li = el("li", {class: status, "data-status": status});
   if (changedIn(node)) li.classList.add("changed");
-  const head = [el("span", {class: "badge"}, status), " ", name];
+  const head = [el("span", {class: "badge " + status}, status), " ", name];
   for (const o of node.items) {
     if (o.before && o.before !== o.status) head.push(" ", el("span", {class: "was"}, "(was " + o.before + ")"));
     else if (o.before === null) head.push(" ", el("span", {class: "was"}, "(new)"));
   }
   const extra = [];
   for (const o of node.items) {
-    if (o.status !== "proved" && o.reason) extra.push(el("div", {class: "reason"}, o.reason));
-    if (o.counterexample) extra.push(counterexample(o.counterexample));
+    if (o.counterexample) {         // the reason lists it too: shown once, as name = value
+      extra.push(el("div", {class: "reason"}, "counterexample to this obligation:"),
+                 counterexample(o.counterexample));
+    } else if (o.status !== "proved" && o.reason) {
+      extra.push(el("div", {class: "reason"}, o.reason));
+    }
   }
   if (node.children.size) {
     const ul = el("ul", {class: "tree"});
@@ -200,7 +203,7 @@ function showResult(doc) {
   if (doc.error) {
     setVerdict("error", "error");
     out.append(el("div", {class: "entry error", "data-status": "error"},
-                  el("span", {class: "badge"}, "error"), " ", doc.error));
+                  el("span", {class: "badge error"}, "error"), " ", doc.error));
     return;
   }
   let overall = doc.entries.length ? "proved" : "error";
@@ -208,7 +211,7 @@ function showResult(doc) {
     if (RANK[e.status] > RANK[overall]) overall = e.status;
     const n = e.obligations.length, ok = e.obligations.filter((o) => o.status === "proved").length;
     const box = el("div", {class: "entry " + e.status, "data-status": e.status, "data-index": e.index},
-                   el("span", {class: "badge"}, e.status), " #" + e.index + " " + e.name,
+                   el("span", {class: "badge " + e.status}, e.status), " #" + e.index + " " + e.name,
                    el("div", {class: "how"}, e.method + " \\u2014 " + ok + "/" + n + " obligations proved"));
     if (e.changed.length) box.append(el("div", {class: "was"}, "changed since the last check: " + e.changed.join("; ")));
     if (e.message && e.status !== "proved") box.append(el("div", {class: "message"}, e.message));
@@ -271,7 +274,7 @@ function showGoals(st) {
   const goals = $("goals");
   goals.replaceChildren();
   if (st.closed) goals.append(el("div", {class: "proved", id: "closed"},
-                                 el("span", {class: "badge"}, "no subgoals left"),
+                                 el("span", {class: "badge proved"}, "no subgoals left"),
                                  " after " + st.steps + " steps"));
   st.subgoals.forEach((g, i) => {
     const box = el("div", {class: "goal", "data-goal": i}, el("div", {class: "how"}, "subgoal " + (i + 1)));
