@@ -48,7 +48,7 @@ def _graph() -> dict[str, set[str]]:
 BELOW_THE_PIPELINE = ("dl.syntax", "dl.semantics", "dl.printer", "dl.kernel", "dl.parse",
                       "dl.arith", "dl.tactics")
 PIPELINE_AND_ABOVE = ("dl.pipeline", "dl.verify", "dl.gate", "dl.report", "dl.export",
-                      "dl.sim.command", "dl.cli", "cli")
+                      "dl.sim.command", "dl.serve", "dl.cli", "cli")
 
 
 def _under(name: str, prefixes) -> bool:
