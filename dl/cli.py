@@ -167,6 +167,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--junit", metavar="OUT", help="write a JUnit XML report to OUT")
     v.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="z3 time limit per obligation (default 10)")
+    v.add_argument("--entry-budget", type=int, default=None, metavar="STEPS",
+                   help="at most STEPS proof steps per entry (kernel rule applications, each "
+                        "arithmetic question one): the same verdicts on a quiet and a loaded "
+                        "machine; an entry over it is open, reason 'entry budget'")
     v.add_argument("--jobs", "-j", type=int, default=1, metavar="N",
                    help="prove entries in N processes (same results as -j 1)")
     v.add_argument("--shard", metavar="K/N",
@@ -372,6 +376,9 @@ def cmd_verify(args) -> int:
         print("dl verify: --timeout must be a positive finite number of seconds and --jobs "
               "a positive integer", file=sys.stderr)
         return EXIT_USAGE
+    if args.entry_budget is not None and args.entry_budget < 1:
+        print("dl verify: --entry-budget must be a positive number of steps", file=sys.stderr)
+        return EXIT_USAGE
     for option, folder in (("--dump-smt", args.dump_smt), ("--falsify", args.falsify)):
         problem = _unwritable_folder(folder) if folder else None
         if problem:
@@ -413,7 +420,8 @@ def cmd_verify(args) -> int:
                        cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
                        progress=progress, fallback=not args.no_fallback,
                        falsify_dir=args.falsify, recheck=args.recheck,
-                       archives=archives, info=info)
+                       archives=archives, info=info,
+                       entry_budget=args.entry_budget)
     return _write_verify_reports(args, results, plan, info)
 
 

@@ -1,8 +1,8 @@
 """``dl serve``: the web app through Starlette's TestClient (no network, no browser).
 
 The app only forwards to the pipeline: a broken variant of intermediate (one conjunct of the
-loop's @invariant weakened) is open with a counterexample, the model's own text is proved, and
-the second check says which obligations changed.  Who may talk to it (localhost, the token),
+proof script's INVARIANT weakened in the page) is open with a counterexample, the script's own
+invariant is proved, and the second check says which obligations changed.  Who may talk to it (localhost, the token),
 bad input (the reader's line:col), and that nothing is written unless Save is pressed.
 """
 from __future__ import annotations
@@ -22,14 +22,19 @@ from dl.serve import command  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "intermediate.kyx"
 PROOF = ROOT / "proofs" / "intermediate.py"
-GOOD = "                 & ldx^2+ldy^2=1 & ly-fy>=minfd"      # in the loop's @invariant
-WEAK = "                 & ldx^2+ldy^2<=1 & ly-fy>=minfd"
+TEXT = MODEL.read_text(encoding="utf-8")
 
 
-def broken_text() -> str:
-    text = MODEL.read_text(encoding="utf-8")
-    assert text.count(GOOD) == 1
-    return text.replace(GOOD, WEAK)
+def invariant() -> str:
+    from dl.verify import load_proof_module
+    return load_proof_module(PROOF).INVARIANT
+
+
+def weakened() -> str:
+    """The script's loop invariant with one conjunct weakened: ldx^2+ldy^2<=1."""
+    inv = invariant()
+    assert inv.count("ldx^2+ldy^2=1") == 1
+    return inv.replace("ldx^2+ldy^2=1", "ldx^2+ldy^2<=1")
 
 
 @pytest.fixture()
@@ -50,22 +55,26 @@ def test_the_page_is_self_contained(client):
     assert "default-src 'none'" in r.headers["content-security-policy"]
 
 
-def test_the_model_is_shown(client):
+def test_the_model_and_the_scripts_formulas_are_shown(client):
     m = client.get("/api/model").json()
-    assert m["name"] == "intermediate" and m["text"] == MODEL.read_text(encoding="utf-8")
+    assert m["name"] == "intermediate" and m["text"] == TEXT
     assert m["proof"].endswith("intermediate.py")
+    assert {"name": "INVARIANT", "text": invariant()} in m["formulas"]
 
 
 def test_a_weakened_invariant_is_open_then_fixed_it_is_proved(client):
-    broken = client.post("/api/check", json={"text": broken_text()}).json()
+    broken = client.post("/api/check", json={"text": TEXT,
+                                             "formulas": {"INVARIANT": weakened()}}).json()
     (entry,) = broken["entries"]
     assert entry["status"] == "open"
+    assert entry["method"] == "proof script intermediate.py"
     failing = [o for o in entry["obligations"] if o["status"] != "proved"]
     assert failing and "cut 1" in failing[0]["label"]
     assert failing[0]["counterexample"]          # exact values, checked by the pipeline
     assert broken["errors"] == []
 
-    fixed = client.post("/api/check", json={"text": MODEL.read_text(encoding="utf-8")}).json()
+    fixed = client.post("/api/check", json={"text": TEXT,
+                                            "formulas": {"INVARIANT": invariant()}}).json()
     (entry,) = fixed["entries"]
     assert entry["status"] == "proved", entry["message"]
     assert failing[0]["label"] in entry["changed"]
@@ -75,8 +84,41 @@ def test_a_weakened_invariant_is_open_then_fixed_it_is_proved(client):
     assert any("ldx^2 + ldy^2 <= 1" in g for g in entry["gone"])
 
 
+def test_an_invariant_the_initial_state_does_not_give_fails_at_init(client):
+    red = client.post("/api/check", json={"text": TEXT, "formulas": {
+        "INVARIANT": invariant() + " & T>=1"}}).json()
+    (entry,) = red["entries"]
+    assert entry["status"] == "open"
+    init = next(o for o in entry["obligations"] if o["label"].startswith("Init"))
+    assert init["status"] != "proved" and init["counterexample"]["T"] == "1/2"
+    # the script's file on disk is untouched: the next check without edits is proved
+    green = client.post("/api/check", json={"text": TEXT}).json()
+    assert green["entries"][0]["status"] == "proved"
+    assert PROOF.read_text(encoding="utf-8").count("T>=1") == 0
+
+
+def test_a_formula_that_does_not_parse_says_where_and_nothing_runs(client):
+    doc = client.post("/api/check", json={"text": TEXT, "formulas": {
+        "INVARIANT": "A>0 & B>= & T>0"}}).json()
+    (error,) = doc["errors"]
+    assert error["field"] == "INVARIANT" and error["line"] == 1 and error["col"] > 0
+    assert error["message"].startswith(f"INVARIANT:1:{error['col']}: ")
+    assert doc["entries"] == []
+    doc = client.post("/api/check", json={"text": TEXT, "formulas": {"NOPE": "x>0"}}).json()
+    assert doc["errors"][0]["field"] == "NOPE" and doc["entries"] == []
+
+
+def test_annotations_are_found_by_tokens():
+    from dl.serve.fields import annotations
+    text = ('Problem x>=0 -> [{x:=x+1; /* @invariant(no) */ {x\'=1} @invariant(x>=0, (x+1)>0)}* '
+            '@invariant(x >= 0)]x>=0 End.')
+    found = annotations(text)
+    assert [f.text for f in found] == ["x>=0, (x+1)>0", "x >= 0"]
+    assert found[1].label.startswith("@invariant of the loop")
+
+
 def test_parse_errors_come_with_the_readers_line_and_col(client):
-    text = MODEL.read_text(encoding="utf-8").replace("lv'=la,", "lv'=la,,")
+    text = TEXT.replace("lv'=la,", "lv'=la,,")
     doc = client.post("/api/check", json={"text": text}).json()
     (error,) = doc["errors"]
     line = next(i for i, s in enumerate(text.splitlines(), 1) if "lv'=la,," in s)
@@ -127,7 +169,7 @@ def test_a_check_while_one_runs_is_refused(client):
     explorer = client.app.state.explorer
     assert explorer.busy.acquire(blocking=False)
     try:
-        r = client.post("/api/check", json={"text": MODEL.read_text(encoding="utf-8")})
+        r = client.post("/api/check", json={"text": TEXT})
         assert r.status_code == 409
     finally:
         explorer.busy.release()
@@ -203,7 +245,7 @@ def test_stepping_a_text_that_does_not_parse_says_where(small):
 
 
 def test_stepping_intermediate_with_the_papers_invariant(client):
-    text = MODEL.read_text(encoding="utf-8")
+    text = TEXT
     client.post("/api/step/start", json={"text": text, "index": 0})
     client.post("/api/step/apply", json={"goal": 0, "rule": "implyR", "pos": 1})
     inv = ("A>0 & B>0 & T>0 & minr>0 & minfd>0 & maxfd>minfd & ldy>=0 & lv>=0 & "

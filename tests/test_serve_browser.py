@@ -1,7 +1,8 @@
 """``dl serve`` end to end in headless Chromium: a student opens a broken variant of
-intermediate (one conjunct of the loop's @invariant weakened, ``ldx^2+ldy^2<=1``), sees it
-red with a counterexample, fixes the invariant in the page by typing, presses Check, and sees
-it green — and the page asked nothing of any server but dl serve's.
+intermediate (one conjunct of its proof script's loop invariant weakened, ``ldx^2+ldy^2<=1``),
+sees it red with a counterexample, fixes the invariant in the page by typing, presses Check,
+and sees it green — and the page asked nothing of any server but dl serve's, and no file was
+written.
 
 The server is the real command (``python -m dl serve FILE --port 0``) on a free localhost
 port; the browser is driven over the DevTools pipe (tests/browser.py).  Skipped only where
@@ -27,8 +28,8 @@ pytest.importorskip("uvicorn")
 from browser import Browser, chromium  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-GOOD = "                 & ldx^2+ldy^2=1 & ly-fy>=minfd"      # in the loop's @invariant
-WEAK = "                 & ldx^2+ldy^2<=1 & ly-fy>=minfd"
+GOOD = 'lv>=0 & ldx^2+ldy^2=1"'          # in proofs/intermediate.py's INVARIANT
+WEAK = 'lv>=0 & ldx^2+ldy^2<=1"'
 GUARD = 300.0          # seconds: a hang guard for a loaded machine, not a time limit
 
 
@@ -65,13 +66,14 @@ def server(tmp_path):
     """``dl serve`` on the broken variant, in a project of its own (models/, proofs/)."""
     (tmp_path / "models").mkdir()
     (tmp_path / "proofs").mkdir()
-    text = (ROOT / "models" / "intermediate.kyx").read_text(encoding="utf-8")
-    assert text.count(GOOD) == 1
+    script = (ROOT / "proofs" / "intermediate.py").read_text(encoding="utf-8")
+    assert script.count(GOOD) == 1
+    proof = tmp_path / "proofs" / "intermediate.py"
+    proof.write_text(script.replace(GOOD, WEAK), encoding="utf-8")
     model = tmp_path / "models" / "intermediate.kyx"
-    model.write_text(text.replace(GOOD, WEAK), encoding="utf-8")
-    shutil.copy(ROOT / "proofs" / "intermediate.py", tmp_path / "proofs" / "intermediate.py")
+    shutil.copy(ROOT / "models" / "intermediate.kyx", model)
     with _serve(tmp_path, model) as url:
-        yield url, model
+        yield url, proof
 
 
 @pytest.fixture()
@@ -88,7 +90,7 @@ def browser():
 
 
 def test_a_student_fixes_the_invariant_and_watches_it_turn_green(server, browser):
-    url, model = server
+    url, proof = server
     browser.open(url)
     checks = "Number(document.body.dataset.checks || 0)"
     # the page checks the model when it opens: red, the failing step with a counterexample
@@ -99,14 +101,16 @@ def test_a_student_fixes_the_invariant_and_watches_it_turn_green(server, browser
     assert "cut 1" in failing and "dI init" in failing
     assert browser.evaluate("document.querySelector('li.open .cex') !== null")
 
-    # the student selects the weakened "<=" in the invariant and types "="
-    at = browser.evaluate(f"document.getElementById('text').value.indexOf({json.dumps(WEAK)})")
+    # the student selects the weakened "<=" in the script's INVARIANT and types "="
+    field = "document.getElementById('py-INVARIANT')"
+    weak, good = WEAK.rstrip('"'), GOOD.rstrip('"')
+    at = browser.evaluate(f"{field}.value.indexOf({json.dumps(weak)})")
     assert at >= 0
-    start = at + WEAK.index("<=")
-    browser.evaluate(f"(() => {{ const t = document.getElementById('text'); t.focus(); "
+    start = at + weak.index("<=")
+    browser.evaluate(f"(() => {{ const t = {field}; t.focus(); "
                      f"t.setSelectionRange({start}, {start + 2}); }})()")
     browser.type_text("=")
-    assert GOOD in browser.evaluate("document.getElementById('text').value")
+    assert good in browser.evaluate(f"{field}.value")
     browser.click("#check")
     browser.wait_for(f"{checks} >= 2")
     assert browser.evaluate("document.getElementById('verdict').dataset.status") == "proved"
@@ -117,7 +121,7 @@ def test_a_student_fixes_the_invariant_and_watches_it_turn_green(server, browser
     origin = url.split("/?", 1)[0]
     urls = browser.requested_urls()
     assert urls and all(u.startswith(origin + "/") for u in urls), urls
-    assert WEAK in model.read_text(encoding="utf-8")
+    assert WEAK in proof.read_text(encoding="utf-8")
 
 
 SMALL = "ArchiveEntry \"s\"\nProblem x>0 -> [x:=x+1;]x>0 End.\nEnd.\n"

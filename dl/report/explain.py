@@ -17,11 +17,15 @@ ODE, ...).  Each section lists, in proof order,
 Public API::
 
     explain(result, entry=None, fmt="text", overview=None) -> str    fmt: text | md | html | tex
-    result_html(result) -> str        an HTML fragment (for ``EntryResult._repr_html_``)
+    result_html(result) -> str        an HTML fragment (Jupyter: dl/report/display.py)
 
 The work is split by what it does: :mod:`dl.report.document` (what a proof sketch is made of),
 :mod:`dl.report.outline` (building it from the recorded proof), :mod:`dl.report.render` (text,
-Markdown, HTML, LaTeX).
+Markdown, HTML, LaTeX); for readability at scale :mod:`dl.report.tidy` (premises tidied for
+display only), :mod:`dl.report.fold` (the model's Definitions folded back into their names),
+:mod:`dl.report.share` (a long repeated formula written once, as ``φₖ``) and
+:mod:`dl.report.rst` (the proof script's docstring).  The mathematical printers are
+:mod:`dl.notation`; Jupyter's display hooks :mod:`dl.report.display`.
 """
 from __future__ import annotations
 
@@ -43,7 +47,7 @@ def explain(result, entry=None, fmt: str = "text", overview: str | None = None) 
 
 
 def result_html(result, entry=None) -> str:
-    """An HTML fragment (style included) for Jupyter: ``EntryResult._repr_html_``."""
+    """An HTML fragment (style included) for Jupyter (registered by :mod:`dl.report.display`)."""
     doc = build_document(result, entry)
     r = _Html(doc)
     # the style is scoped to the fragment's own <div>: a notebook page keeps its look

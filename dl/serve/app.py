@@ -54,6 +54,17 @@ class Explorer:
         self.model, self.proof = model, proof
         self.last: dict | None = None
         self.stepper = None                  # dl.serve.steps.Stepper, once asked for
+        self.formulas: dict[str, str] = {}   # the proof script's formula constants
+        self.script_error = ""
+        if proof is not None:
+            from dl.serve.fields import script_formulas
+            from dl.verify import load_proof_module
+            try:            # the user's own script, run as dl verify runs it
+                self.formulas = {f.key[3:]: f.text for f in
+                                 script_formulas(load_proof_module(proof))}
+            except Exception as exc:         # noqa: BLE001 - the user's code: a message
+                self.script_error = (f"{proof}: cannot load the proof script: "
+                                     f"{type(exc).__name__}: {exc}")
 
     def describe(self) -> dict:
         from dl.verify import read_input
@@ -64,11 +75,25 @@ class Explorer:
             text, problem = "", f"{self.model}: cannot read: {exc}"
         return {"name": self.model.stem, "file": str(self.model),
                 "proof": str(self.proof) if self.proof else None,
-                "how": _how(self.proof), "text": text, "read_error": problem,
+                "how": _how(self.proof), "text": text,
+                "read_error": problem or self.script_error,
+                "formulas": [{"name": k, "text": v} for k, v in self.formulas.items()],
                 "models": sorted(self.models)}
 
-    def check(self, text: str) -> dict:
-        doc = check_text(text, self.model, self.proof, self.timeout, self.cache_dir)
+    def check(self, text: str, formulas: dict[str, str] | None = None) -> dict:
+        """Verify ``text`` (and the script with ``formulas``, those that differ from the
+        script's own) through the pipeline; what changed since the last check is marked."""
+        changed = {k: " ".join(v.split()) for k, v in (formulas or {}).items()
+                   if " ".join(v.split()) != self.formulas.get(k)}
+        unknown = sorted(set(changed) - set(self.formulas))
+        if unknown:
+            return {"schema_version": 1, "file": str(self.model), "entries": [],
+                    "error": "not run", "errors": [
+                        {"field": k, "line": 0, "col": 0,
+                         "message": f"{k}: not a formula constant of the proof script"}
+                        for k in unknown]}
+        doc = check_text(text, self.model, self.proof, self.timeout, self.cache_dir,
+                         formulas=changed)
         compare(self.last, doc)
         self.last = doc
         return doc
@@ -78,9 +103,9 @@ def _how(proof: Path | None) -> str:
     if proof is None:
         return ("No proof script: each entry is proved by its own Bellerophon tactic, else by "
                 "auto from the @invariant annotations of its loops and ODEs.")
-    return (f"Proved by the proof script {proof.name} (as dl verify does), run on your text: "
-            f"what the script reads from the model follows your edits (intermediate's loop "
-            f"invariant is the loop's @invariant annotation), what it states itself does not.")
+    return (f"Proved by the proof script {proof.name} (as dl verify does), run on your text. "
+            f"The script states its own invariants and cuts: edit them in the fields below "
+            f"(the model's @invariant annotations are for auto and the model's tactic).")
 
 
 def create_app(model: Path, proof: Path | None, *, token: str | None = None,
@@ -157,10 +182,14 @@ def create_app(model: Path, proof: Path | None, *, token: str | None = None,
             return bad
         if not isinstance(data.get("text"), str):
             return JSONResponse({"message": "send {\"text\": the model's text}"}, 400)
+        formulas = data.get("formulas") or {}
+        if not isinstance(formulas, dict) or not all(
+                isinstance(v, str) and len(v) <= MAX_TEXT_CHARS for v in formulas.values()):
+            return JSONResponse({"message": "formulas: an object of texts"}, 400)
         if not explorer.busy.acquire(blocking=False):
             return JSONResponse({"message": "a check is already running; wait for it"}, 409)
         try:        # off the event loop: the page stays answered while the proof runs
-            doc = await run_in_threadpool(explorer.check, data["text"])
+            doc = await run_in_threadpool(explorer.check, data["text"], formulas)
         finally:
             explorer.busy.release()
         return JSONResponse(doc)

@@ -19,21 +19,32 @@ MAX_TEXT_CHARS = 1_000_000
 
 
 def check_text(text: str, model: Path, proof: Path | None, timeout: float = 10.0,
-               cache_dir: str | None = None) -> dict:
-    """Verify ``text`` as if it were the content of ``model`` (proved by ``proof``).
+               cache_dir: str | None = None, formulas: dict[str, str] | None = None) -> dict:
+    """Verify ``text`` as if it were the content of ``model`` (proved by ``proof``, with its
+    formula constants replaced by ``formulas``: :func:`dl.serve.fields.wrapper`).
 
     Returns the ``--json`` report of that one file (``schema_version``, ``file``,
     ``entries`` or ``error``), with ``model``'s path in every message, plus ``"errors"``: the
-    input errors, each ``{"line", "col", "message"}`` (the reader's own message)."""
+    input errors, each ``{"line", "col", "message"}`` (the reader's own message; with
+    ``"field"`` for a formula of the script, and then nothing is run)."""
     from dl import gate
     from dl.pipeline.results import FileResult
     from dl.report.text import to_json_doc
+    from dl.serve.fields import formula_errors, wrapper
     from dl.verify import read_archive
 
     shown = _shown(model)
+    if formulas and proof is not None:
+        bad = formula_errors(formulas, formulas)
+        if bad:
+            return {"schema_version": 1, "file": shown, "entries": [], "errors": bad,
+                    "error": "not run: a formula of the proof script does not read"}
     with tempfile.TemporaryDirectory(prefix="dl-serve-") as folder:
         path = Path(folder) / model.name
         path.write_text(text, encoding="utf-8")
+        if formulas and proof is not None:
+            (Path(folder) / "proofs").mkdir()
+            proof = wrapper(Path(folder) / "proofs", proof, formulas)
         archive, failed = read_archive(str(path))
         if failed is not None:
             results = [failed]

@@ -22,8 +22,12 @@ model (its proof script, else its own tactic, else auto; the verdict step decide
 page shows which obligations changed and, for input errors, the reader's line:col message.
 Your file is written only when you press Save.
 
-In intermediate, the proof script takes the loop invariant from the model's @invariant
-annotation: weaken one of its conjuncts and the proof turns red, fix it and it turns green.
+A model with a proof script is proved by that script, which states its own invariants and
+cuts: the page offers the script's formula constants (INVARIANT in intermediate) as fields,
+and Check runs the script with your values (the file is not changed).  Weaken a conjunct of
+intermediate's INVARIANT and the proof turns red; fix it and it turns green.  The model's
+@invariant annotations are what auto and the model's tactic use.  "Step by hand" applies
+kernel rules one at a time at a position of a subgoal, as KeYmaera X's web UI does.
 
   dl serve intermediate            open models/intermediate.kyx
   dl serve path/to/model.kyx       any archive (proved as dl verify proves it)

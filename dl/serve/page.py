@@ -35,6 +35,8 @@ PAGE = """<!DOCTYPE html>
   .badge.open, .badge.refuted, .badge.error { background: #c62828; }
   .badge.checking { background: #777; }
   #errors li { color: #c62828; cursor: pointer; font-family: monospace; }
+  #formulas label { display: block; font: 600 13px monospace; margin-top: .5em; }
+  #formulas textarea { height: 5em; }
   .entry { border: 1px solid #ddd; border-radius: 4px; padding: .5em; margin-bottom: 1em; }
   .entry > .message { white-space: pre-wrap; overflow-wrap: anywhere; font-size: .9em; }
   ul.tree { list-style: none; padding-left: 1em; margin: 0; }
@@ -70,6 +72,7 @@ PAGE = """<!DOCTYPE html>
     <textarea id="text" spellcheck="false" aria-label="the model (.kyx)"></textarea>
     <ul id="errors" aria-live="polite"></ul>
     <div class="how" id="how"></div>
+    <div id="formulas"></div>
   </section>
   <section id="right" aria-live="polite"><div id="result"></div>
     <div id="stepper" hidden>
@@ -120,6 +123,20 @@ function showModel(m) {
   sel.replaceChildren(...m.models.map((n) => el("option", n === m.name ? {selected: ""} : {}, n)));
   sel.hidden = m.models.length < 2;
   if (m.read_error) $("note").textContent = m.read_error;
+  const f = $("formulas");
+  f.replaceChildren();
+  if (m.formulas.length) f.append(el("div", {class: "how"}, "The proof script's formulas (edit, then Check):"));
+  for (const x of m.formulas) {
+    const t = el("textarea", {id: "py-" + x.name, "data-name": x.name, spellcheck: "false"});
+    t.value = x.text;
+    f.append(el("label", {for: "py-" + x.name}, x.name), t);
+  }
+}
+
+function formulas() {
+  const out = {};
+  for (const t of document.querySelectorAll("#formulas textarea")) out[t.dataset.name] = t.value;
+  return out;
 }
 
 function setVerdict(status, text) {
@@ -195,7 +212,8 @@ function showResult(doc) {
   const errors = $("errors");
   errors.replaceChildren(...doc.errors.map((e) => {
     const li = el("li", {"data-line": e.line, "data-col": e.col}, e.message);
-    li.addEventListener("click", () => goTo(e.line, e.col));
+    const box = e.field ? $("py-" + e.field) : $("text");
+    li.addEventListener("click", () => goTo(box, e.line, e.col));
     return li;
   }));
   const out = $("result");
@@ -229,8 +247,8 @@ function showResult(doc) {
   setVerdict(overall, overall);
 }
 
-function goTo(line, col) {
-  const t = $("text");
+function goTo(t, line, col) {
+  if (!t) return;
   const lines = t.value.split("\\n");
   let at = 0;
   for (let i = 0; i < line - 1 && i < lines.length; i++) at += lines[i].length + 1;
@@ -246,7 +264,7 @@ async function check() {
   setVerdict("checking", "checking\\u2026");
   $("note").textContent = "";
   try {
-    showResult(await call("/api/check", {text: $("text").value}));
+    showResult(await call("/api/check", {text: $("text").value, formulas: formulas()}));
   } catch (e) {
     setVerdict("error", "error");
     $("note").textContent = e.message;

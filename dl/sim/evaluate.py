@@ -52,7 +52,11 @@ def _pow(a: float, n) -> float:
     return v
 
 
-_GLOBALS = {"_div": _div, "_pow": _pow, "__builtins__": {}}
+# the interpreted functions of the reader (dl.parse.archive.INTERPRETED), by arity; the
+# compiled source calls Python's own, which agree with z3's reading on the reals
+_FUNCTIONS = {"abs": 1, "min": 2, "max": 2}
+_GLOBALS = {"_div": _div, "_pow": _pow, "abs": abs, "min": min, "max": max,
+            "__builtins__": {}}
 
 
 def term_source(t: Term, resolve: Callable[[str], str]) -> str:
@@ -75,6 +79,8 @@ def term_source(t: Term, resolve: Callable[[str], str]) -> str:
         case Power(a, Number(n)):
             e = int(n) if n.denominator == 1 else float(n)
             return f"_pow({term_source(a, resolve)}, {e!r})"
+        case Apply(name, args) if _FUNCTIONS.get(name) == len(args):
+            return f"{name}({', '.join(term_source(a, resolve) for a in args)})"
         case Apply(name, _):
             raise Unsupported(f"the simulator cannot evaluate the function symbol {name}")
     raise Unsupported(f"the simulator cannot evaluate the term {t}")
@@ -235,6 +241,12 @@ def to_z3_term(t: Term, env: Mapping[str, object]):
             for _ in range(int(n)):
                 out = out * base
             return out
+        case Apply("abs", (a,)):
+            x = to_z3_term(a, env)
+            return z3.If(x >= 0, x, -x)
+        case Apply("min" | "max" as name, (a, b)):
+            x, y = to_z3_term(a, env), to_z3_term(b, env)
+            return z3.If(x <= y, x, y) if name == "min" else z3.If(x >= y, x, y)
     raise Unsupported(f"cannot translate {t} to z3")
 
 

@@ -16,13 +16,14 @@ from dl.syntax import (
     Imply, Minus, Not, ODE, Or, Term, Test, TrueF, Var,
 )
 from dl.tactics.bellerophon.syntax import Call, StrArg
+from dl.tactics.bellerophon.tactics_kx5 import KX5_TACTICS, KX5Tactics
 from dl.tactics.core import TacticFailed
 
 if TYPE_CHECKING:
     from dl.tactics.bellerophon.interpreter import Interpreter
 
 
-class Tactics:
+class Tactics(KX5Tactics):
     """The ``t_*`` tactic implementations (mixed into the interpreter)."""
 
     # ── propositional and first-order ──
@@ -109,7 +110,8 @@ class Tactics:
         raise TacticFailed("no formula occurs on both sides")
 
     def t_close_const(self, node: Call, g: int) -> list[int]:
-        rule, side = ("close_true", "R") if node.name == "closeTrue" else ("close_false", "L")
+        rule, side = ("close_true", "R") if node.name in ("closeTrue", "closeT") \
+            else ("close_false", "L")
         return self.at_some(node, g, lambda p: self.apply(g, rule, p), side)
 
     def t_qe(self, node: Call, g: int) -> list[int]:
@@ -269,18 +271,33 @@ class Tactics:
         def run(p):
             f = self.s.sequent(g).at(p)
             if other:
-                cof = self.term(other[0], g)
+                cofs = [self.term(other[0], g)]
             else:
                 if not (isinstance(f, Box) and isinstance(f.program, ODE) and isinstance(f.body, Cmp)):
                     raise TacticFailed("dbx needs [x'=f&Q] p~q")
                 c = f.body
                 diff = Minus(c.left, c.right) if c.op in ("=", ">=", ">") else Minus(c.right, c.left)
                 cof = sympy_bridge.darboux_cofactor(diff, f.program)
-                if cof is None:
+                cofs = [cof] if cof is not None else []
+                if cof is None and c.op != "=":
+                    # an inequality, as KeYmaera X: the quotient of p' by p (p' = g·p + r,
+                    # the premise p' ≥ g·p then asks r ≥ 0), else g = 0 (p' ≥ 0)
+                    from dl.syntax import Number
+                    quotient = sympy_bridge.darboux_quotient(diff, f.program)
+                    cofs = ([quotient] if quotient not in (None, Number(0)) else []) + [Number(0)]
+                if not cofs:
                     raise TacticFailed("no Darboux cofactor found")
-            init, step = self.apply(g, "dbx", p, cof, labels=["dbx init", "Darboux step"])
-            self.close_qe([init, step])
-            return []
+            reasons = []
+            for cof in cofs:
+                try:
+                    with self.s.attempt():
+                        init, step = self.apply(g, "dbx", p, cof,
+                                                labels=["dbx init", "Darboux step"])
+                        self.close_qe([init, step])
+                        return []
+                except TacticFailed as exc:
+                    reasons.append(f"cofactor {pretty(cof)}: {exc}")
+            raise TacticFailed("; ".join(reasons))
         return self.at_some(node, g, run, "R")
 
     def t_barrier(self, node: Call, g: int) -> list[int]:
@@ -534,6 +551,7 @@ _SIMPLE = {
     "choiceb": ("choiceb", "RL"), "testb": ("testb", "RL"), "randomb": ("randomb", "RL"),
     "assignEquality": ("assignb_eq", "RL"), "dW": ("dW", "R"), "boxAnd": ("box_and", "RL"),
     "V": ("vacuous", "R"), "GV": ("godel", "R"), "diamond": ("diamond", "RL"),
+    "dWplus": ("dW", "R"),          # KeYmaera X's dW keeping the context: ours does already
 }
 
 _TACTICS: dict[str, tuple[str, str]] = {name: ("t_rule", side) for name, (_, side) in _SIMPLE.items()}
@@ -558,4 +576,10 @@ _TACTICS.update({
     "print": ("t_noop", ""), "derive": ("t_derive", ""), "Dassignb": ("t_derive", ""),
     "chase": ("t_chase", "RL"), "propClose": ("t_propClose", ""),
     "existsRmon": ("t_existsRmon", "R"),
+})
+_TACTICS.update(KX5_TACTICS)
+_TACTICS.update({
+    "closeT": ("t_close_const", "R"),           # KeYmaera X 5's name of closeTrue
+    "ODEinv": ("t_ODE", "R"),                    # an ODE invariance proof, our way
+    "chaseAt": ("t_chase", "RL"),                # chase at a (sub-)position, our chase
 })
