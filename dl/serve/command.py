@@ -110,7 +110,8 @@ def run(args) -> int:
         app = create_app(model, proof, models=models, timeout=args.timeout,
                          cache_dir=args.cache or private, port=port)
         shown = f"[{args.host}]" if ":" in args.host else args.host
-        print(f"dl serve: {model} at http://{shown}:{port}/?token={app.state.token}",
+        from dl.serve.check import _shown
+        print(f"dl serve: {_shown(model)} at http://{shown}:{port}/?token={app.state.token}",
               flush=True)
         print("dl serve: Ctrl-C stops it", flush=True)
         config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="off")

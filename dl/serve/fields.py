@@ -6,7 +6,9 @@ model's tactic).  So the page offers the script's module-level upper-case string
 that read as dL formulas, and a check runs the script with the student's values through a
 generated wrapper script (:func:`wrapper`): the real script, loaded as ``dl verify`` loads it,
 with those constants replaced — the values travel as JSON data beside the wrapper, never as
-code.  Everything else is the normal pipeline (``dl.serve.check``).
+code.  A constant computed from another when the script is loaded (intermediate's INVARIANT
+starts with CONSTANTS) keeps the value it got then: edit the one the proof uses.  Everything
+else is the normal pipeline (``dl.serve.check``).
 
 :func:`annotations` finds the model's ``@invariant(...)`` annotations by tokens (for the page:
 where they are in the text).

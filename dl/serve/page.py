@@ -36,7 +36,7 @@ PAGE = """<!DOCTYPE html>
   .badge.checking { background: #777; }
   #errors li { color: #c62828; cursor: pointer; font-family: monospace; }
   #formulas label { display: block; font: 600 13px monospace; margin-top: .5em; }
-  #formulas textarea { height: 5em; }
+  #formulas textarea { height: 5em; white-space: pre-wrap; }
   .entry { border: 1px solid #ddd; border-radius: 4px; padding: .5em; margin-bottom: 1em; }
   .entry > .message { white-space: pre-wrap; overflow-wrap: anywhere; font-size: .9em; }
   ul.tree { list-style: none; padding-left: 1em; margin: 0; }
