@@ -95,7 +95,8 @@ class Explorer:
         doc = check_text(text, self.model, self.proof, self.timeout, self.cache_dir,
                          formulas=changed)
         compare(self.last, doc)
-        self.last = doc
+        if doc.get("entries"):       # a text that did not read keeps the last proof to compare
+            self.last = doc
         return doc
 
 
