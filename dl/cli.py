@@ -26,6 +26,7 @@ Prove differential dynamic logic (dL) models written as KeYmaera X .kyx archives
   dl export intermediate            write a self-contained .kyx archive for KeYmaera X
   dl explain intermediate -o i.html the proof as the paper's proof sketch (HTML page)
   dl simulate intermediate --plot p.png   run the model numerically, look for violations
+  dl serve intermediate             explore the proof in a local web page, edit and re-check
   dl report merge a.json b.json     merge the JSON reports of CI shards
   python -m dl ...                  the same as dl ...
 
@@ -128,16 +129,16 @@ def _explain_arguments(parser: argparse.ArgumentParser) -> None:
     explain_command.add_arguments(parser)
 
 
-def _serve_arguments(parser: argparse.ArgumentParser) -> None:
-    from dl import serve
-    parser.description = serve.DESCRIPTION
-    serve.add_arguments(parser)
-
-
 def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     from dl.sim import command as sim_command
     parser.description = sim_command.HELP
     sim_command.add_arguments(parser)
+
+
+def _serve_arguments(parser: argparse.ArgumentParser) -> None:
+    from dl.serve import command as serve_command
+    parser.description = serve_command.HELP
+    serve_command.add_arguments(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -216,11 +217,12 @@ def build_parser() -> argparse.ArgumentParser:
                    formatter_class=argparse.RawDescriptionHelpFormatter,
                    populate=_explain_arguments)
 
+    sub.add_parser("serve", help="explore a proof in a local web page: edit the model, re-check it",
+                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                   populate=_serve_arguments)
+
     from dl.chain.command import add_parser as add_chain_parser
     add_chain_parser(sub)
-
-    sub.add_parser("serve", help="a local web app: walk a proof, edit its invariants, re-check",
-                   populate=_serve_arguments)
 
     e = sub.add_parser("export", help="write a self-contained .kyx archive of a model",
                        description="Write models/NAME.kyx with its annotations and, where the "
@@ -323,8 +325,8 @@ def _main(argv: list[str] | None = None) -> int:
             from dl.sim import command as sim_command
             return sim_command.run(args)
         if args.command == "serve":
-            from dl import serve
-            return serve.run(args)
+            from dl.serve import command as serve_command
+            return serve_command.run(args)
     except KeyboardInterrupt:
         _err("interrupted")
         return EXIT_INTERRUPTED + 2
