@@ -111,6 +111,15 @@ def why_verify(model: Path, root: Path, ch: Changes, cache_dir: str | None,
         return "the model changed"
     if m not in ch.known:
         return "the model is not tracked by git (ignored): no revision to compare it with"
+    # a model that is a link (or sits behind one) is its target's text: the link, a link on
+    # the way or the target may have changed while models/NAME.kyx itself did not
+    for link in sorted(reads.links_on_the_way(m)):
+        if link in ch.changed or not _inside(link, ch.top) or link not in ch.known:
+            return f"the model is read through the link {_rel(link, root)}, which changed " \
+                   f"or git cannot compare"
+    real = os.path.realpath(m)
+    if real != m and (real in ch.changed or not _inside(real, ch.top) or real not in ch.known):
+        return f"the model is a link to {_rel(real, root)}, which changed or git cannot compare"
     if str(script) in ch.changed:
         return "its proof script was added, changed, deleted or renamed"
     if not script.exists():

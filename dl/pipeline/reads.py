@@ -229,6 +229,33 @@ def file_digest(path: str) -> str:
         return "unreadable"
 
 
+def links_on_the_way(path: str, _depth: int = 0) -> set[str]:
+    """The symbolic links that resolving ``path`` goes through — ``path`` itself if it is one,
+    the folders on its way that are, and those on the way to each link's target — each named
+    by its resolved folder and its own name (as git names a link it tracks).
+
+    A file read through a link is the link's target: git records the link as a file of its
+    own (the target's name), so re-pointing it changes what is read while the target file
+    stays as it was."""
+    out: set[str] = set()
+    parts = Path(os.path.abspath(path)).parts
+    if not parts:
+        return out
+    here = parts[0]
+    for part in parts[1:]:
+        step = os.path.join(here, part)
+        if os.path.islink(step):
+            out.add(step)
+            if _depth < 40:                   # (a loop of links: realpath stops it too)
+                try:
+                    out |= links_on_the_way(os.path.join(here, os.readlink(step)), _depth + 1)
+                except OSError:
+                    pass
+            step = os.path.realpath(step)
+        here = step
+    return out
+
+
 def listing_digest(path: str) -> str:
     try:
         names = sorted(os.listdir(path))
