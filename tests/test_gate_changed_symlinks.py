@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from test_gate_changed import FALSE, TRUE, Project
+from test_gate_changed import FALSE, HINT, TRUE, Project, script
 
 pytestmark = pytest.mark.skipif(shutil.which("git") is None or not hasattr(os, "symlink"),
                                 reason="needs git and symbolic links")
@@ -45,3 +45,54 @@ def test_a_model_link_that_is_re_pointed_is_verified(project):
     (project.root / "models" / "t.kyx").unlink()
     os.symlink("../shared/f.kyx", project.root / "models" / "t.kyx")
     assert project.changed(rev) == ["t"]
+
+
+def test_a_read_file_that_is_a_link_re_pointed_elsewhere_is_verified(project):
+    project.write("models/hint.kyx", HINT)
+    project.write("data/good.json", '{"ok": true}\n')
+    project.write("data/bad.json", '{"ok": false}\n')
+    os.symlink("../data/good.json", project.root / "proofs" / "helper.json")
+    project.write("proofs/hint.py", script("data", "helper"))
+    rev = project.commit()
+    assert project.dl("--all")[0] == 0          # proved: records what the script read
+    link = project.root / "proofs" / "helper.json"
+    link.unlink()
+    os.symlink("../data/bad.json", link)        # data/good.json itself is unchanged
+    assert project.dl("--all", "--no-cache")[0] == 1
+    assert project.changed(rev) == ["hint"]
+    assert project.dl("--changed", rev)[0] == 1
+
+
+def test_a_folder_link_on_the_way_to_a_read_file_re_pointed_is_verified(project):
+    project.write("models/hint.kyx", HINT)
+    project.write("v1/helper.py", "OK = True\n")
+    project.write("v2/helper.py", "OK = False\n")
+    os.symlink("../v1", project.root / "proofs" / "lib")
+    project.write("proofs/hint.py",
+                  "from pathlib import Path\nfrom dl.verify import load_proof_module\n"
+                  "H = load_proof_module(Path(__file__).parent / 'lib' / 'helper.py')\n"
+                  + script("data", "helper").split("\n", 3)[3])
+    rev = project.commit()
+    assert project.dl("--all")[0] == 0
+    (project.root / "proofs" / "lib").unlink()
+    os.symlink("../v2", project.root / "proofs" / "lib")
+    assert project.changed(rev) == ["hint"]
+
+
+def test_a_record_made_before_a_link_was_re_pointed_is_not_believed(project):
+    project.write("models/hint.kyx", HINT)
+    project.write("v1/helper.py", "OK = True\n")
+    project.write("v2/helper.py", "OK = True\n")
+    os.symlink("../v1", project.root / "proofs" / "lib")
+    project.write("proofs/hint.py",
+                  "from pathlib import Path\nfrom dl.verify import load_proof_module\n"
+                  "H = load_proof_module(Path(__file__).parent / 'lib' / 'helper.py')\n"
+                  + script("data", "helper").split("\n", 3)[3])
+    project.commit()
+    assert project.dl("--all")[0] == 0          # recorded with lib -> v1
+    (project.root / "proofs" / "lib").unlink()
+    os.symlink("../v2", project.root / "proofs" / "lib")
+    rev = project.commit()                      # green there too, never run
+    project.write("v2/helper.py", "OK = False\n")
+    assert project.changed(rev) == ["hint"]
+    assert project.dl("--changed", rev)[0] == 1

@@ -229,6 +229,17 @@ def file_digest(path: str) -> str:
         return "unreadable"
 
 
+def _digest(path: str) -> str:
+    """A recorded file's digest: its contents' — or, for a symbolic link, its target's name
+    (the link is recorded beside the file it resolves to, see :func:`links_on_the_way`)."""
+    if os.path.islink(path):
+        try:
+            return "link " + sha256(os.fsencode(os.readlink(path))).hexdigest()
+        except OSError:
+            return "unreadable"
+    return file_digest(path)
+
+
 def links_on_the_way(path: str, _depth: int = 0) -> set[str]:
     """The symbolic links that resolving ``path`` goes through — ``path`` itself if it is one,
     the folders on its way that are, and those on the way to each link's target — each named
@@ -341,9 +352,15 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
         files = {os.path.realpath(f) for f in rec.files} | \
             {str(model.resolve()), str(script.resolve())}
         dirs = {os.path.realpath(d) for d in rec.dirs}
+        # ... and the links the paths went through: re-pointing one changes what is read
+        # while the file it pointed to stays as it was (links above the project, by which
+        # it may have been reached, are not the project's)
+        inside = str(root) + os.sep
+        files |= {link for p in rec.files | rec.dirs for link in links_on_the_way(p)
+                  if link.startswith(inside)}
         body = {"format": FORMAT, "model": _shown(str(model.resolve()), root),
                 "position": position, "entries": entries,
-                "files": {_shown(f, root): file_digest(f) for f in sorted(files)},
+                "files": {_shown(f, root): _digest(f) for f in sorted(files)},
                 "dirs": {_shown(d, root): listing_digest(d) for d in sorted(dirs)}}
         body["mac"] = _mac(_user_key(), body)
         where = records_dir(cache_dir)
@@ -388,7 +405,7 @@ def load(cache_dir: str | None, root: Path, model: Path, script: Path, position:
             return f"the record of what its proof script read (entry {position}) fails " \
                    f"its check (edited, or written with another key)"
         for f, digest in body["files"].items():
-            if file_digest(_absolute(f, root)) != digest:
+            if _digest(_absolute(f, root)) != digest:
                 return f"its proof script read {f}, which is not as recorded"
         for d, digest in body["dirs"].items():
             if listing_digest(_absolute(d, root)) != digest:
