@@ -42,13 +42,15 @@ class Changes:
     changed: frozenset            # modified, added, deleted, both sides of a rename, untracked
     listing: frozenset            # those that add or remove a name in their folder
     known: frozenset              # every path git can compare: tracked now, or untracked
+    blind: frozenset              # tracked, but git is told not to look (counted as changed)
 
-    def __init__(self, top: Path, changed, listing, known) -> None:
+    def __init__(self, top: Path, changed, listing, known, blind=()) -> None:
         _set = object.__setattr__
         _set(self, "top", top)
-        _set(self, "changed", frozenset(changed))
+        _set(self, "changed", frozenset(changed) | frozenset(blind))
         _set(self, "listing", frozenset(listing))
         _set(self, "known", frozenset(known))
+        _set(self, "blind", frozenset(blind))
 
 
 def _git(cwd: Path, *args: str) -> bytes:
@@ -93,9 +95,15 @@ def git_changes(root: Path, rev: str) -> Changes:
                 listing.add(str(top / p))
     untracked = {str(top / p) for p in _names(_git(top, "ls-files", "-z", "--others",
                                                     "--exclude-standard", "--full-name"))}
-    tracked = {str(top / p) for p in _names(_git(top, "ls-files", "-z", "--cached",
-                                                  "--full-name"))}
-    return Changes(top, changed | untracked, listing | untracked, tracked | untracked)
+    # -v: a tag before each name; lower case (assume-unchanged) or S (skip-worktree) is a
+    # file whose working copy git diff does not read — it may differ from REV unseen
+    tracked, blind = set(), set()
+    for tagged in _names(_git(top, "ls-files", "-v", "-z", "--cached", "--full-name")):
+        tag, _, p = tagged.partition(" ")
+        tracked.add(str(top / p))
+        if tag.islower() or tag == "S":
+            blind.add(str(top / p))
+    return Changes(top, changed | untracked, listing | untracked, tracked | untracked, blind)
 
 
 def _inside(path: str, folder: Path) -> bool:
@@ -107,6 +115,9 @@ def why_verify(model: Path, root: Path, ch: Changes, cache_dir: str | None,
     """Why ``model`` (``root/models/NAME.kyx``) must be verified again, or None if nothing
     its verification reads differs between the revision and the working tree."""
     m, script = str(model), root / "proofs" / f"{model.stem}.py"
+    if m in ch.blind:
+        return "git is told not to look at the model (assume-unchanged or skip-worktree): " \
+               "it cannot say whether it changed"
     if m in ch.changed:
         return "the model changed"
     if m not in ch.known:
