@@ -83,7 +83,7 @@ def _nonblocking(problem: Formula, timeout: float) -> NonBlocking:
         return NonBlocking(NOT_SHOWN, str(exc))
     post = Cmp(">=", Var(clock), bound)
     try:
-        env = _environment(ctrl, plant, clock)
+        env = _environment(ctrl, plant, clock, bound)
     except _NotApplicable as exc:
         env, no_env = None, str(exc)
     # the strongest J first: if it does not prove, a weaker one cannot (only the search could
@@ -237,10 +237,13 @@ def _under(j: Formula, ctrl: Program | None, x: Formula) -> Formula:
     return Imply(j, x if ctrl is None else Box(ctrl, x))
 
 
-def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
+def _environment(ctrl: Program | None, plant: ODE, clock: str, bound) -> ODE:
     """The environment's part of the plant: the equations driven by a variable that ``ctrl``
     chooses by ``x := *`` (and never assigns otherwise) and those driven by them, with the
-    clock; its domain the conjuncts of Q that mention no other ODE variable.
+    clock; its domain the clock bound ``t <= T`` and the conjuncts of Q that mention one of
+    the environment's variables and no other ODE variable.  (A conjunct about the clock alone
+    or about constants alone, ``t >= 1`` or ``T >= 2*T``, stops the robot as much as the
+    environment: in Qe it would make the premise false and excuse a model with no run.)
 
     A choice counts as the environment's only if every test that reads it reads nothing else
     that the loop changes but the environment's own variables (``?-B<=la & la<=A``): a
@@ -271,7 +274,10 @@ def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
             raise _NotApplicable(f"the environment's {x}' reads {', '.join(sorted(reads))}")
     if env >= odevars:
         raise _NotApplicable("every ODE variable belongs to the environment")
-    domain = conj([c for c in _conjuncts(plant.domain) if free_vars(c) & odevars <= env])
+    own = env - {clock}
+    domain = conj([c for c in _conjuncts(plant.domain)
+                   if _upper_bound(c, clock) == bound
+                   or (free_vars(c) & own and free_vars(c) & odevars <= env)])
     return ODE(tuple((x, e) for x, e in plant.equations if x in env), domain)
 
 
