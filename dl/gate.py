@@ -214,6 +214,7 @@ def _reads_recorded(item: WorkItem, archive, falsify_dir: str | None):
               *filter(None, [cache_dir, z3bridge.settings.dump_dir, falsify_dir])]
     kept: list = []
     with reads.recording(root, ignore) as rec:
+        rec.watch(os.path.abspath(item.model))     # parsed before: its state now, at least
         yield kept.append
     if archive is not None and kept and not kept[0].error and kept[0].entries \
             and kept[0].entries[0].status == "proved":

@@ -49,6 +49,8 @@ class ReadRecorder:
     def __init__(self, ignore: list[str], root: str = "") -> None:
         self.files: set[str] = set()
         self.dirs: set[str] = set()
+        # each file's and folder's state when it was first read (see `unchanged`)
+        self.seen: dict[str, tuple | None] = {}
         self.opaque = ""          # set when the code did something whose reads dl cannot see
         # a folder that holds the project is never left out as a whole (a project under
         # sys.prefix, say /usr/local/app, or --cache . would otherwise record nothing)
@@ -87,7 +89,24 @@ class ReadRecorder:
                 p = importlib.util.source_from_cache(p)
             except ValueError:
                 pass
+        self.watch(p)
         self.files.add(p)
+
+    def watch(self, p: str) -> None:
+        """Note the state of ``p`` now, if not noted before (see :meth:`unchanged`)."""
+        if p not in self.seen:
+            self.seen[p] = _state(p)
+
+    def unchanged(self) -> str | None:
+        """None if every file and folder read is as it was when first read; else one that
+        changed during the run.  A record is a statement about the contents the run read
+        (digests are taken at its end): a script saved, or a helper rewritten, while the
+        item ran would otherwise be recorded as read by a version of the code that never
+        ran."""
+        for p, before in self.seen.items():
+            if _state(p) != before:
+                return p
+        return None
 
     def listed(self, path) -> None:
         p = self._keep(path if path is not None else ".")
@@ -101,7 +120,18 @@ class ReadRecorder:
             # directory, with `python -m dl`) counts: a file added there could be imported
             # where an import failed before
             return
+        self.watch(p)
         self.dirs.add(p)
+
+
+def _state(p: str) -> tuple | None:
+    """What changes when a file's contents (or a folder's names) change: its inode, size, and
+    modification and change times (the change time cannot be set back by a program)."""
+    try:
+        st = os.stat(p)
+    except OSError:
+        return None
+    return (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
 
 def _by_the_import_system() -> bool:
@@ -344,6 +374,8 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
     is missing, and a missing record makes ``--changed`` verify the model."""
     if rec.opaque:
         return                                # its reads are not known: no record
+    if rec.unchanged() is not None:
+        return                                # a file changed while it ran: no record
     try:
         root = root.resolve()
         # symbolic links resolved here, once per file (not in the hook, on every open): git
