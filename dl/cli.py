@@ -341,7 +341,7 @@ def cmd_verify(args) -> int:
     from dl import gate
     from dl.report.text import shown
     from dl.pipeline.locate import expand_targets
-    from dl.verify import all_models, looked_for, resolve_target
+    from dl.verify import looked_for, resolve_target
 
     try:                # folders and glob patterns ('models/*.kyx'), as CI configs give them
         targets = expand_targets(list(args.targets))
@@ -349,7 +349,8 @@ def cmd_verify(args) -> int:
         print(f"dl verify: {exc}", file=sys.stderr)
         return EXIT_USAGE
     if args.all:
-        targets += [m for m in all_models() if m not in targets]
+        from dl.pipeline.locate import all_model_targets
+        targets += [m for m in all_model_targets() if m not in targets]
     if args.changed:
         try:
             changed, why = gate.changed_targets(args.changed,

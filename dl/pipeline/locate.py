@@ -140,6 +140,18 @@ def all_models() -> list[str]:
     return sorted(p.stem for p in first.models.glob("*.kyx"))
 
 
+def all_model_targets() -> list[str]:
+    """:func:`all_models` as targets for :func:`resolve_target`: each model's name, or its
+    path where the name would resolve to something else (``proofs.kyx``: ``proofs`` is the
+    folder beside it; ``x.kyx.kyx``: ``x.kyx`` is read as a path)."""
+    first = places()[0]
+    out = []
+    for path in sorted(first.models.glob("*.kyx"), key=lambda p: p.stem):
+        name = Path(path.stem)
+        out.append(str(path) if name.suffix == ".kyx" or name.exists() else path.stem)
+    return out
+
+
 def load_proof_module(path: Path | str) -> ModuleType:
     """Load a proof script from its file (not through ``sys.path``: a project's ``proofs/`` is
     not a package)."""
