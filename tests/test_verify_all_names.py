@@ -27,3 +27,21 @@ def test_a_model_named_like_a_path_here_is_verified_by_all(tmp_path, name):
     finally:
         os.chdir(here)
     assert code == 0, out.getvalue()
+
+
+FALSE = 'ArchiveEntry "f"\nProgramVariables Real x; End.\nProblem x > 0 -> x > 1 End.\nEnd.\n'
+
+
+def test_a_false_model_is_not_passed_by_a_true_file_of_the_same_name_here(tmp_path):
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "x.kyx.kyx").write_text(FALSE)
+    (tmp_path / "x.kyx").write_text(TRUE)       # not a model of the project
+    out = io.StringIO()
+    here = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+            code = cli.main(["verify", "--all", "-q", "--no-cache"])
+    finally:
+        os.chdir(here)
+    assert code == 1, out.getvalue()
