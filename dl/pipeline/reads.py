@@ -21,7 +21,10 @@ record at all (what it read is not known), so ``--changed`` always verifies its 
 
 A record says: "with these files having these contents (SHA-256), the item read exactly
 these files and no others" — a script is a deterministic function of what it reads, so the
-record holds for any tree where those files have those contents.  It is written only for an
+record holds for any tree where those files have those contents.  (A file read through a
+symbolic link is recorded with each link on its way, by the name it points to: re-pointing a
+link changes what is read.  A file that changed while the item ran leaves no record: its
+digest, taken at the end, would not be of what was read.)  It is written only for an
 entry that was proved, keyed by (model path in the project, entry position, digest of the
 script, digest of the recording code), and authenticated by an HMAC under the user's proof-
 cache key (``dl.arith.cache``), so a record in a shared or shipped cache folder is believed
