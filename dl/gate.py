@@ -83,12 +83,16 @@ def shard(items: list[WorkItem], spec: str | None) -> list[WorkItem]:
 def plan_record(items: list[WorkItem], spec: str | None, contents: dict | None = None) -> dict:
     """What a report says about the plan it is part of (``"plan"`` in the JSON): the shard
     ``[K, N]``, the number of work items in the whole plan, and a digest of their (file,
-    position, file content) list.  Every shard of one plan carries the same count and digest,
+    position, file content) list — and, for N > 1, of the running dl's files (a shard from
+    an earlier pipeline's dl, before a fix, is not of this plan).  Every shard of one plan carries the same count and digest,
     so ``dl report merge`` can tell a complete set of shards from one with a shard missing, or
     from shards run on another version of a file.  ``contents``: :func:`plan`'s digests of the
     bytes it parsed (else each file is read again here, and could have changed since)."""
     k, n = parse_shard(spec) if spec else (1, 1)
     digest = sha256()
+    if n > 1:       # the shards of one plan are run by one build of dl (not an older one's)
+        from dl.pipeline.locate import package_digest
+        digest.update(f"dl\0{package_digest()}\n".encode("ascii"))
     parsed = contents or {}
     seen: dict[str, str] = {}
     for it in items:

@@ -53,6 +53,25 @@ def bundled_place() -> Place:
     return Place("bundled", CHECKOUT_ROOT / "models", CHECKOUT_ROOT / "proofs")
 
 
+_PACKAGE_DIGEST: list[str] = []
+
+
+def package_digest() -> str:
+    """SHA-256 of the running dl's own files (names and contents of every ``.py`` of the
+    package): which build of dl this is.  Computed once a process, when asked (≈ 3 ms)."""
+    if not _PACKAGE_DIGEST:
+        from dl.digest import sha256
+        h = sha256()
+        for f in sorted(PACKAGE_DIR.rglob("*.py")):
+            try:
+                h.update(f"{f.relative_to(PACKAGE_DIR).as_posix()}\0".encode("utf-8", "surrogateescape"))
+                h.update(f.read_bytes())
+            except OSError:
+                h.update(b"unreadable")
+        _PACKAGE_DIGEST.append(h.hexdigest())
+    return _PACKAGE_DIGEST[0]
+
+
 def project_root(start: Path | None = None) -> Path | None:
     """The nearest directory at or above ``start`` (default: the working directory) that has a
     ``models/`` folder, or None."""
