@@ -37,3 +37,11 @@ def test_a_conjunct_that_stops_everyone_is_not_the_environments(extra):
 def test_the_leader_that_may_stop_itself_is_still_excused():
     r = _result(_leader_model(""))
     assert r.status == PROVED and "(<{" in r.detail, r.detail
+
+
+def test_an_environment_that_can_never_start_excuses_nothing():
+    # the leader's own domain 0 <= lv & lv <= -1 never holds: no run of the plant at all, and
+    # the environment form's premise is false in every state
+    r = _result(_leader_model(" & lv<=-1"))
+    assert r.status == NOT_SHOWN, r.detail
+    assert "environment" in r.detail

@@ -34,8 +34,8 @@ from dl.kernel import Provable
 from dl.records import record
 from dl.semantics import bound_vars, free_vars
 from dl.syntax import (
-    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Number,
-    Program, Test, Var, conj,
+    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Not,
+    Number, Program, Test, Var, conj,
 )
 from dl.tactics.core import ProofSession, TacticFailed
 from dl.tactics.ode_diamond import clock_witness, prove_follows, prove_reach, run_discrete
@@ -98,6 +98,12 @@ def _nonblocking(problem: Formula, timeout: float) -> NonBlocking:
     why = []
     for name, formula_for, tactic in forms:
         result = _attempt(formula_for(strongest), timeout, tactic)
+        if result.status == PROVED and name == "environment" \
+                and _never_starts(strongest, ctrl, env, timeout):
+            why.append(f"environment form not taken: the environment's domain "
+                       f"{env.domain} is false whenever the plant starts (proved), so its "
+                       f"premise is false and it would excuse a model with no run")
+            continue
         if result.status == PROVED:
             if weakest != strongest:
                 weaker = _attempt(formula_for(weakest), timeout, tactic)
@@ -152,6 +158,16 @@ def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
     if not problems:
         problems = [f"{o.label}: {o.reason}" for o in session.open_goals()]
     return NonBlocking(NOT_SHOWN, "; ".join(problems[:2]) + (" …" if len(problems) > 2 else ""))
+
+
+def _never_starts(j: Formula, ctrl: Program | None, env: ODE, timeout: float) -> bool:
+    """Is ``J -> [ctrl] !Qe`` provable: the environment's domain false whenever the plant
+    starts?  Then ``<env & Qe> t >= T`` is false in every state the plant starts from (not
+    even a run of length zero), and the environment form holds for nothing it says."""
+    def closes(session: ProofSession, g) -> None:
+        if not session.qe(g, "the environment's domain", record=False):
+            raise TacticFailed("the environment's domain may hold")
+    return _attempt(_under(j, ctrl, Not(env.domain)), timeout, closes).status == PROVED
 
 
 def _short(label: str) -> str:
