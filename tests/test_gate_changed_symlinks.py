@@ -96,3 +96,37 @@ def test_a_record_made_before_a_link_was_re_pointed_is_not_believed(project):
     project.write("v2/helper.py", "OK = False\n")
     assert project.changed(rev) == ["hint"]
     assert project.dl("--changed", rev)[0] == 1
+
+
+def test_a_dot_dot_after_a_link_is_followed_where_the_system_goes(project):
+    # proofs/lnk/../helper.json is v1/helper.json (the parent of the link's target), not
+    # proofs/helper.json, which is what the path says when read as text
+    project.write("models/hint.kyx", HINT)
+    project.write("v1/sub/keep.txt", "")
+    project.write("v1/helper.json", '{"ok": true}\n')
+    os.symlink("../v1/sub", project.root / "proofs" / "lnk")
+    project.write("proofs/hint.py",
+                  "import json, types\nfrom pathlib import Path\n"
+                  "H = types.SimpleNamespace(OK=json.loads((Path(__file__).parent / 'lnk' / '..'"
+                  " / 'helper.json').read_text())['ok'])\n"
+                  + script("data", "helper").split("\n", 3)[3])
+    rev = project.commit()
+    assert project.dl("--all")[0] == 0
+    project.write("v1/helper.json", '{"ok": false}\n')
+    assert project.changed(rev) == ["hint"]
+    assert project.dl("--changed", rev)[0] == 1
+
+
+def test_a_project_file_reached_through_a_link_in_an_ignored_folder_is_recorded(tmp_path):
+    # an editable install by symbolic link (flit install --symlink): site-packages/helpers
+    # is the project's proofs/helpers; reading it is reading the project
+    from dl.pipeline.reads import ReadRecorder
+    root, env = tmp_path / "project", tmp_path / "venv" / "site-packages"
+    (root / "proofs" / "helpers").mkdir(parents=True)
+    (root / "proofs" / "helpers" / "lemma.py").write_text("OK = True\n")
+    env.mkdir(parents=True)
+    os.symlink(root / "proofs" / "helpers", env / "helpers")
+    rec = ReadRecorder([str(env)], str(root))
+    rec.opened(str(env / "helpers" / "lemma.py"), "r", 0)
+    rec.opened(str(env / "other.py"), "r", 0)               # the environment's own: not kept
+    assert rec.files == {str(root / "proofs" / "helpers" / "lemma.py")}

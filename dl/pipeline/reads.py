@@ -42,6 +42,7 @@ from dl.digest import sha256
 from dl.pipeline.locate import PACKAGE_DIR
 
 FORMAT = 1
+_PACKAGE_PREFIX = str(PACKAGE_DIR) + os.sep   # dl's own files: never a project's reads
 ABSENT = "absent"           # the digest of a file that was tried but does not exist
 
 
@@ -59,6 +60,9 @@ class ReadRecorder:
         # sys.prefix, say /usr/local/app, or --cache . would otherwise record nothing)
         inside = (os.path.abspath(root) + os.sep) if root else ""
         self._inside = inside
+        self._real_inside = (os.path.realpath(root) + os.sep) if root else ""
+        self._real_dirs: dict[str, str] = {}
+        self.raw: set[str] = set()     # paths with '..' as given: their links (see store)
         self._ignore = tuple(d for d in (os.path.abspath(p).rstrip(os.sep) + os.sep
                                          for p in ignore if p)
                              if not (inside and inside.startswith(d)))
@@ -69,12 +73,40 @@ class ReadRecorder:
         if isinstance(path, int):
             return None                       # an already open descriptor
         try:
-            p = os.path.abspath(os.fsdecode(path))
-        except (TypeError, ValueError):
+            p = os.fsdecode(path)
+            if not os.path.isabs(p):
+                p = os.path.join(os.getcwd(), p)
+        except (TypeError, ValueError, OSError):
             return None
+        raw = None
+        if ".." in p.split(os.sep):
+            # 'lnk/..' is the parent of lnk's target for the system, not the folder that
+            # holds lnk, as a reading of the text (os.path.abspath) would have it
+            raw, p = p, self._physical(p)
+        else:
+            p = os.path.normpath(p)
         if (p + os.sep).startswith(self._ignore):
-            return None
+            # a folder of the environment may hold a link into the project (an editable
+            # install by symbolic link): what is read there is the project's file
+            q = self._physical(p) if self._real_inside else p
+            if q == p or not (q + os.sep).startswith(self._real_inside) \
+                    or (q + os.sep).startswith(self._ignore) \
+                    or (q + os.sep).startswith(_PACKAGE_PREFIX):
+                return None
+            p = q
+        if raw is not None:
+            self.raw.add(raw)
         return p
+
+    def _physical(self, p: str) -> str:
+        """``p`` with its folder's symbolic links and '..' resolved as the system does."""
+        folder, name = os.path.split(p)
+        if name in ("", ".", ".."):
+            return os.path.realpath(p)
+        real = self._real_dirs.get(folder)
+        if real is None:
+            real = self._real_dirs[folder] = os.path.realpath(folder)
+        return os.path.join(real, name)
 
     def opened(self, path, mode, flags) -> None:
         # builtins.open and io.open_code give a mode string, os.open gives None and flags
@@ -282,11 +314,16 @@ def links_on_the_way(path: str, _depth: int = 0) -> set[str]:
     own (the target's name), so re-pointing it changes what is read while the target file
     stays as it was."""
     out: set[str] = set()
-    parts = Path(os.path.abspath(path)).parts
+    if not os.path.isabs(path):
+        path = os.path.join(os.getcwd(), path)
+    parts = Path(path).parts               # '..' kept: it is taken where the system takes it
     if not parts:
         return out
     here = parts[0]
     for part in parts[1:]:
+        if part == "..":
+            here = os.path.dirname(here)      # `here` has no link in it: its parent is real
+            continue
         step = os.path.join(here, part)
         if os.path.islink(step):
             out.add(step)
@@ -391,7 +428,7 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
         # while the file it pointed to stays as it was (links above the project, by which
         # it may have been reached, are not the project's)
         inside = str(root) + os.sep
-        files |= {link for p in rec.files | rec.dirs for link in links_on_the_way(p)
+        files |= {link for p in rec.files | rec.dirs | rec.raw for link in links_on_the_way(p)
                   if link.startswith(inside)}
         body = {"format": FORMAT, "model": _shown(str(model.resolve()), root),
                 "position": position, "entries": entries,
