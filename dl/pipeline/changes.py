@@ -42,13 +42,15 @@ class Changes:
     changed: frozenset            # modified, added, deleted, both sides of a rename, untracked
     listing: frozenset            # those that add or remove a name in their folder
     known: frozenset              # every path git can compare: tracked now, or untracked
+    blind: frozenset              # tracked, but git is told not to look (counted as changed)
 
-    def __init__(self, top: Path, changed, listing, known) -> None:
+    def __init__(self, top: Path, changed, listing, known, blind=()) -> None:
         _set = object.__setattr__
         _set(self, "top", top)
-        _set(self, "changed", frozenset(changed))
+        _set(self, "changed", frozenset(changed) | frozenset(blind))
         _set(self, "listing", frozenset(listing))
         _set(self, "known", frozenset(known))
+        _set(self, "blind", frozenset(blind))
 
 
 def _git(cwd: Path, *args: str) -> bytes:
@@ -93,9 +95,15 @@ def git_changes(root: Path, rev: str) -> Changes:
                 listing.add(str(top / p))
     untracked = {str(top / p) for p in _names(_git(top, "ls-files", "-z", "--others",
                                                     "--exclude-standard", "--full-name"))}
-    tracked = {str(top / p) for p in _names(_git(top, "ls-files", "-z", "--cached",
-                                                  "--full-name"))}
-    return Changes(top, changed | untracked, listing | untracked, tracked | untracked)
+    # -v: a tag before each name; lower case (assume-unchanged) or S (skip-worktree) is a
+    # file whose working copy git diff does not read — it may differ from REV unseen
+    tracked, blind = set(), set()
+    for tagged in _names(_git(top, "ls-files", "-v", "-z", "--cached", "--full-name")):
+        tag, _, p = tagged.partition(" ")
+        tracked.add(str(top / p))
+        if tag.islower() or tag == "S":
+            blind.add(str(top / p))
+    return Changes(top, changed | untracked, listing | untracked, tracked | untracked, blind)
 
 
 def _inside(path: str, folder: Path) -> bool:
@@ -107,10 +115,22 @@ def why_verify(model: Path, root: Path, ch: Changes, cache_dir: str | None,
     """Why ``model`` (``root/models/NAME.kyx``) must be verified again, or None if nothing
     its verification reads differs between the revision and the working tree."""
     m, script = str(model), root / "proofs" / f"{model.stem}.py"
+    if m in ch.blind:
+        return "git is told not to look at the model (assume-unchanged or skip-worktree): " \
+               "it cannot say whether it changed"
     if m in ch.changed:
         return "the model changed"
     if m not in ch.known:
         return "the model is not tracked by git (ignored): no revision to compare it with"
+    # a model that is a link (or sits behind one) is its target's text: the link, a link on
+    # the way or the target may have changed while models/NAME.kyx itself did not
+    for link in sorted(reads.links_on_the_way(m)):
+        if link in ch.changed or not _inside(link, ch.top) or link not in ch.known:
+            return f"the model is read through the link {_rel(link, root)}, which changed " \
+                   f"or git cannot compare"
+    real = os.path.realpath(m)
+    if real != m and (real in ch.changed or not _inside(real, ch.top) or real not in ch.known):
+        return f"the model is a link to {_rel(real, root)}, which changed or git cannot compare"
     if str(script) in ch.changed:
         return "its proof script was added, changed, deleted or renamed"
     if not script.exists():

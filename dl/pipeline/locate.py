@@ -53,6 +53,25 @@ def bundled_place() -> Place:
     return Place("bundled", CHECKOUT_ROOT / "models", CHECKOUT_ROOT / "proofs")
 
 
+_PACKAGE_DIGEST: list[str] = []
+
+
+def package_digest() -> str:
+    """SHA-256 of the running dl's own files (names and contents of every ``.py`` of the
+    package): which build of dl this is.  Computed once a process, when asked (≈ 3 ms)."""
+    if not _PACKAGE_DIGEST:
+        from dl.digest import sha256
+        h = sha256()
+        for f in sorted(PACKAGE_DIR.rglob("*.py")):
+            try:
+                h.update(f"{f.relative_to(PACKAGE_DIR).as_posix()}\0".encode("utf-8", "surrogateescape"))
+                h.update(f.read_bytes())
+            except OSError:
+                h.update(b"unreadable")
+        _PACKAGE_DIGEST.append(h.hexdigest())
+    return _PACKAGE_DIGEST[0]
+
+
 def project_root(start: Path | None = None) -> Path | None:
     """The nearest directory at or above ``start`` (default: the working directory) that has a
     ``models/`` folder, or None."""
@@ -138,6 +157,18 @@ def all_models() -> list[str]:
     ``models/open/``), or the bundled ones when not in a project."""
     first = places()[0]
     return sorted(p.stem for p in first.models.glob("*.kyx"))
+
+
+def all_model_targets() -> list[str]:
+    """:func:`all_models` as targets for :func:`resolve_target`: each model's name, or its
+    path where the name would resolve to something else (``proofs.kyx``: ``proofs`` is the
+    folder beside it; ``x.kyx.kyx``: ``x.kyx`` is read as a path)."""
+    first = places()[0]
+    out = []
+    for path in sorted(first.models.glob("*.kyx"), key=lambda p: p.stem):
+        name = Path(path.stem)
+        out.append(str(path) if name.suffix == ".kyx" or name.exists() else path.stem)
+    return out
 
 
 def load_proof_module(path: Path | str) -> ModuleType:

@@ -21,7 +21,10 @@ record at all (what it read is not known), so ``--changed`` always verifies its 
 
 A record says: "with these files having these contents (SHA-256), the item read exactly
 these files and no others" — a script is a deterministic function of what it reads, so the
-record holds for any tree where those files have those contents.  It is written only for an
+record holds for any tree where those files have those contents.  (A file read through a
+symbolic link is recorded with each link on its way, by the name it points to: re-pointing a
+link changes what is read.  A file that changed while the item ran leaves no record: its
+digest, taken at the end, would not be of what was read.)  It is written only for an
 entry that was proved, keyed by (model path in the project, entry position, digest of the
 script, digest of the recording code), and authenticated by an HMAC under the user's proof-
 cache key (``dl.arith.cache``), so a record in a shared or shipped cache folder is believed
@@ -39,6 +42,7 @@ from dl.digest import sha256
 from dl.pipeline.locate import PACKAGE_DIR
 
 FORMAT = 1
+_PACKAGE_PREFIX = str(PACKAGE_DIR) + os.sep   # dl's own files: never a project's reads
 ABSENT = "absent"           # the digest of a file that was tried but does not exist
 
 
@@ -49,11 +53,16 @@ class ReadRecorder:
     def __init__(self, ignore: list[str], root: str = "") -> None:
         self.files: set[str] = set()
         self.dirs: set[str] = set()
+        # each file's and folder's state when it was first read (see `unchanged`)
+        self.seen: dict[str, tuple | None] = {}
         self.opaque = ""          # set when the code did something whose reads dl cannot see
         # a folder that holds the project is never left out as a whole (a project under
         # sys.prefix, say /usr/local/app, or --cache . would otherwise record nothing)
         inside = (os.path.abspath(root) + os.sep) if root else ""
         self._inside = inside
+        self._real_inside = (os.path.realpath(root) + os.sep) if root else ""
+        self._real_dirs: dict[str, str] = {}
+        self.raw: set[str] = set()     # paths with '..' as given: their links (see store)
         self._ignore = tuple(d for d in (os.path.abspath(p).rstrip(os.sep) + os.sep
                                          for p in ignore if p)
                              if not (inside and inside.startswith(d)))
@@ -64,12 +73,40 @@ class ReadRecorder:
         if isinstance(path, int):
             return None                       # an already open descriptor
         try:
-            p = os.path.abspath(os.fsdecode(path))
-        except (TypeError, ValueError):
+            p = os.fsdecode(path)
+            if not os.path.isabs(p):
+                p = os.path.join(os.getcwd(), p)
+        except (TypeError, ValueError, OSError):
             return None
+        raw = None
+        if ".." in p.split(os.sep):
+            # 'lnk/..' is the parent of lnk's target for the system, not the folder that
+            # holds lnk, as a reading of the text (os.path.abspath) would have it
+            raw, p = p, self._physical(p)
+        else:
+            p = os.path.normpath(p)
         if (p + os.sep).startswith(self._ignore):
-            return None
+            # a folder of the environment may hold a link into the project (an editable
+            # install by symbolic link): what is read there is the project's file
+            q = self._physical(p) if self._real_inside else p
+            if q == p or not (q + os.sep).startswith(self._real_inside) \
+                    or (q + os.sep).startswith(self._ignore) \
+                    or (q + os.sep).startswith(_PACKAGE_PREFIX):
+                return None
+            p = q
+        if raw is not None:
+            self.raw.add(raw)
         return p
+
+    def _physical(self, p: str) -> str:
+        """``p`` with its folder's symbolic links and '..' resolved as the system does."""
+        folder, name = os.path.split(p)
+        if name in ("", ".", ".."):
+            return os.path.realpath(p)
+        real = self._real_dirs.get(folder)
+        if real is None:
+            real = self._real_dirs[folder] = os.path.realpath(folder)
+        return os.path.join(real, name)
 
     def opened(self, path, mode, flags) -> None:
         # builtins.open and io.open_code give a mode string, os.open gives None and flags
@@ -87,7 +124,24 @@ class ReadRecorder:
                 p = importlib.util.source_from_cache(p)
             except ValueError:
                 pass
+        self.watch(p)
         self.files.add(p)
+
+    def watch(self, p: str) -> None:
+        """Note the state of ``p`` now, if not noted before (see :meth:`unchanged`)."""
+        if p not in self.seen:
+            self.seen[p] = _state(p)
+
+    def unchanged(self) -> str | None:
+        """None if every file and folder read is as it was when first read; else one that
+        changed during the run.  A record is a statement about the contents the run read
+        (digests are taken at its end): a script saved, or a helper rewritten, while the
+        item ran would otherwise be recorded as read by a version of the code that never
+        ran."""
+        for p, before in self.seen.items():
+            if _state(p) != before:
+                return p
+        return None
 
     def listed(self, path) -> None:
         p = self._keep(path if path is not None else ".")
@@ -101,7 +155,18 @@ class ReadRecorder:
             # directory, with `python -m dl`) counts: a file added there could be imported
             # where an import failed before
             return
+        self.watch(p)
         self.dirs.add(p)
+
+
+def _state(p: str) -> tuple | None:
+    """What changes when a file's contents (or a folder's names) change: its inode, size, and
+    modification and change times (the change time cannot be set back by a program)."""
+    try:
+        st = os.stat(p)
+    except OSError:
+        return None
+    return (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
 
 def _by_the_import_system() -> bool:
@@ -229,6 +294,49 @@ def file_digest(path: str) -> str:
         return "unreadable"
 
 
+def _digest(path: str) -> str:
+    """A recorded file's digest: its contents' — or, for a symbolic link, its target's name
+    (the link is recorded beside the file it resolves to, see :func:`links_on_the_way`)."""
+    if os.path.islink(path):
+        try:
+            return "link " + sha256(os.fsencode(os.readlink(path))).hexdigest()
+        except OSError:
+            return "unreadable"
+    return file_digest(path)
+
+
+def links_on_the_way(path: str, _depth: int = 0) -> set[str]:
+    """The symbolic links that resolving ``path`` goes through — ``path`` itself if it is one,
+    the folders on its way that are, and those on the way to each link's target — each named
+    by its resolved folder and its own name (as git names a link it tracks).
+
+    A file read through a link is the link's target: git records the link as a file of its
+    own (the target's name), so re-pointing it changes what is read while the target file
+    stays as it was."""
+    out: set[str] = set()
+    if not os.path.isabs(path):
+        path = os.path.join(os.getcwd(), path)
+    parts = Path(path).parts               # '..' kept: it is taken where the system takes it
+    if not parts:
+        return out
+    here = parts[0]
+    for part in parts[1:]:
+        if part == "..":
+            here = os.path.dirname(here)      # `here` has no link in it: its parent is real
+            continue
+        step = os.path.join(here, part)
+        if os.path.islink(step):
+            out.add(step)
+            if _depth < 40:                   # (a loop of links: realpath stops it too)
+                try:
+                    out |= links_on_the_way(os.path.join(here, os.readlink(step)), _depth + 1)
+                except OSError:
+                    pass
+            step = os.path.realpath(step)
+        here = step
+    return out
+
+
 def listing_digest(path: str) -> str:
     try:
         names = sorted(os.listdir(path))
@@ -306,6 +414,8 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
     is missing, and a missing record makes ``--changed`` verify the model."""
     if rec.opaque:
         return                                # its reads are not known: no record
+    if rec.unchanged() is not None:
+        return                                # a file changed while it ran: no record
     try:
         root = root.resolve()
         # symbolic links resolved here, once per file (not in the hook, on every open): git
@@ -314,9 +424,15 @@ def store(cache_dir: str | None, root: Path, model: Path, position: int, entries
         files = {os.path.realpath(f) for f in rec.files} | \
             {str(model.resolve()), str(script.resolve())}
         dirs = {os.path.realpath(d) for d in rec.dirs}
+        # ... and the links the paths went through: re-pointing one changes what is read
+        # while the file it pointed to stays as it was (links above the project, by which
+        # it may have been reached, are not the project's)
+        inside = str(root) + os.sep
+        files |= {link for p in rec.files | rec.dirs | rec.raw for link in links_on_the_way(p)
+                  if link.startswith(inside)}
         body = {"format": FORMAT, "model": _shown(str(model.resolve()), root),
                 "position": position, "entries": entries,
-                "files": {_shown(f, root): file_digest(f) for f in sorted(files)},
+                "files": {_shown(f, root): _digest(f) for f in sorted(files)},
                 "dirs": {_shown(d, root): listing_digest(d) for d in sorted(dirs)}}
         body["mac"] = _mac(_user_key(), body)
         where = records_dir(cache_dir)
@@ -361,7 +477,7 @@ def load(cache_dir: str | None, root: Path, model: Path, script: Path, position:
             return f"the record of what its proof script read (entry {position}) fails " \
                    f"its check (edited, or written with another key)"
         for f, digest in body["files"].items():
-            if file_digest(_absolute(f, root)) != digest:
+            if _digest(_absolute(f, root)) != digest:
                 return f"its proof script read {f}, which is not as recorded"
         for d, digest in body["dirs"].items():
             if listing_digest(_absolute(d, root)) != digest:

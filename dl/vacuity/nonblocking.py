@@ -34,8 +34,8 @@ from dl.kernel import Provable
 from dl.records import record
 from dl.semantics import bound_vars, free_vars
 from dl.syntax import (
-    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Number,
-    Program, Test, Var, conj,
+    ODE, And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Formula, Imply, Loop, Not,
+    Number, Program, Test, Var, conj,
 )
 from dl.tactics.core import ProofSession, TacticFailed
 from dl.tactics.ode_diamond import clock_witness, prove_follows, prove_reach, run_discrete
@@ -83,7 +83,7 @@ def _nonblocking(problem: Formula, timeout: float) -> NonBlocking:
         return NonBlocking(NOT_SHOWN, str(exc))
     post = Cmp(">=", Var(clock), bound)
     try:
-        env = _environment(ctrl, plant, clock)
+        env = _environment(ctrl, plant, clock, bound)
     except _NotApplicable as exc:
         env, no_env = None, str(exc)
     # the strongest J first: if it does not prove, a weaker one cannot (only the search could
@@ -98,6 +98,12 @@ def _nonblocking(problem: Formula, timeout: float) -> NonBlocking:
     why = []
     for name, formula_for, tactic in forms:
         result = _attempt(formula_for(strongest), timeout, tactic)
+        if result.status == PROVED and name == "environment" \
+                and _never_starts(strongest, ctrl, env, timeout):
+            why.append(f"environment form not taken: the environment's domain "
+                       f"{env.domain} is false whenever the plant starts (proved), so its "
+                       f"premise is false and it would excuse a model with no run")
+            continue
         if result.status == PROVED:
             if weakest != strongest:
                 weaker = _attempt(formula_for(weakest), timeout, tactic)
@@ -152,6 +158,16 @@ def _attempt(formula: Formula, timeout: float, at_plant) -> NonBlocking:
     if not problems:
         problems = [f"{o.label}: {o.reason}" for o in session.open_goals()]
     return NonBlocking(NOT_SHOWN, "; ".join(problems[:2]) + (" …" if len(problems) > 2 else ""))
+
+
+def _never_starts(j: Formula, ctrl: Program | None, env: ODE, timeout: float) -> bool:
+    """Is ``J -> [ctrl] !Qe`` provable: the environment's domain false whenever the plant
+    starts?  Then ``<env & Qe> t >= T`` is false in every state the plant starts from (not
+    even a run of length zero), and the environment form holds for nothing it says."""
+    def closes(session: ProofSession, g) -> None:
+        if not session.qe(g, "the environment's domain", record=False):
+            raise TacticFailed("the environment's domain may hold")
+    return _attempt(_under(j, ctrl, Not(env.domain)), timeout, closes).status == PROVED
 
 
 def _short(label: str) -> str:
@@ -237,10 +253,13 @@ def _under(j: Formula, ctrl: Program | None, x: Formula) -> Formula:
     return Imply(j, x if ctrl is None else Box(ctrl, x))
 
 
-def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
+def _environment(ctrl: Program | None, plant: ODE, clock: str, bound) -> ODE:
     """The environment's part of the plant: the equations driven by a variable that ``ctrl``
     chooses by ``x := *`` (and never assigns otherwise) and those driven by them, with the
-    clock; its domain the conjuncts of Q that mention no other ODE variable.
+    clock; its domain the clock bound ``t <= T`` and the conjuncts of Q that mention one of
+    the environment's variables and no other ODE variable.  (A conjunct about the clock alone
+    or about constants alone, ``t >= 1`` or ``T >= 2*T``, stops the robot as much as the
+    environment: in Qe it would make the premise false and excuse a model with no run.)
 
     A choice counts as the environment's only if every test that reads it reads nothing else
     that the loop changes but the environment's own variables (``?-B<=la & la<=A``): a
@@ -271,7 +290,10 @@ def _environment(ctrl: Program | None, plant: ODE, clock: str) -> ODE:
             raise _NotApplicable(f"the environment's {x}' reads {', '.join(sorted(reads))}")
     if env >= odevars:
         raise _NotApplicable("every ODE variable belongs to the environment")
-    domain = conj([c for c in _conjuncts(plant.domain) if free_vars(c) & odevars <= env])
+    own = env - {clock}
+    domain = conj([c for c in _conjuncts(plant.domain)
+                   if _upper_bound(c, clock) == bound
+                   or (free_vars(c) & own and free_vars(c) & odevars <= env)])
     return ODE(tuple((x, e) for x, e in plant.equations if x in env), domain)
 
 
