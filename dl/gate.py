@@ -295,7 +295,6 @@ def _run_contained(items, results, jobs, timeout, on_entry, progress, fallback, 
     """Every item in a forked child (at most ``worker_count`` at once); the parent turns what
     came back — or how the child ended — into the item's result (:func:`_received`)."""
     import time
-    from dl.arith import z3bridge
     from dl.pipeline import isolate
     by_index = {item.index: item for item in items}
     _import_before_forking(items, archives, falsify_dir)
@@ -303,10 +302,7 @@ def _run_contained(items, results, jobs, timeout, on_entry, progress, fallback, 
     order = {item.index: n for n, item in enumerate(items)}
     workers = worker_count(jobs, len(items))
     info.workers = workers
-    # a child in the middle of a question may take the whole cap (z3's own timeout) before
-    # its next sign of progress; past that (and a margin) it is stopped
-    cap = z3bridge.budget(timeout)[1]
-    stall = cap + max(2.0, 0.1 * cap)
+    stall = isolate.stall_for(timeout)
 
     def work(item: WorkItem) -> dict:
         return _item_in_child(item, timeout, progress if workers == 1 else None, fallback,

@@ -369,6 +369,9 @@ class _Settings:
     dump_failed = ""        # why writing the SMT-LIB dump failed (then it is off)
     beat = None             # called before and after each question: a sign of progress for
     #                         the watchdog of a contained run (dl.pipeline.isolate)
+    step_beat = None        # called at each proof step (dl.tactics.core.ProofSession.apply):
+    #                         the same sign, rate-limited by the callee, so a long stretch of
+    #                         pure-Python proving is progress too, however loaded the machine
 
 
 settings = _Settings()

@@ -140,6 +140,18 @@ def chain_of(follower: str):
 
 
 def run(args: argparse.Namespace) -> int:
+    """The whole command in a contained child (:func:`dl.pipeline.isolate.contained_command`):
+    a proof script's ``sys.exit`` or exception (``--follower 2d`` runs proofs/chain2d.py) or a
+    hang ends the child — one line, exit 1 (4 for a bug of dl); Ctrl-C or SIGTERM stops it at
+    once, exit 130 / 143."""
+    from dl.pipeline import isolate
+    if not 0 < args.timeout < float("inf"):
+        return _err("dl chain: --timeout must be a positive finite number of seconds")
+    return isolate.contained_command("dl chain", lambda: _run(args),
+                                     isolate.stall_for(args.timeout))
+
+
+def _run(args: argparse.Namespace) -> int:
     from dl.arith import z3bridge
     from dl.parse import ParseError, parse_archive
     from dl.report.text import render_file, summary, to_json

@@ -9,7 +9,11 @@ the parent sees a result on the pipe, or none, and the child's exit status, and 
 The protocol (one pipe per child, from child to parent):
 
 * ``.`` — a beat, a sign of progress: the oracle is about to ask, or has answered, a
-  question (:func:`dl.arith.z3bridge.decide` calls :data:`dl.arith.z3bridge.settings.beat`);
+  question (:func:`dl.arith.z3bridge.decide` calls :data:`dl.arith.z3bridge.settings.beat`),
+  or the proof has made a step (``ProofSession.apply`` calls ``settings.step_beat``, which
+  writes at most one beat per :data:`STEP_BEAT_INTERVAL`) — so a child is stopped as stalled
+  only when it is stuck inside one question or in code that makes no proof step (a script's
+  ``while True: pass``), never for proving slowly on a loaded machine;
 * ``R``, a 4-byte length, then ``{"result": ...}`` (or ``{"failed": ...}``) in ``marshal``
   form — the work's outcome, plain data (dicts, lists, strings, numbers: the parent never
   unpickles anything the user's code could have made, and ``marshal`` is built in, where
@@ -50,6 +54,10 @@ from typing import Callable
 from dl.records import record
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent          # .../dl
+
+#: at most one beat per this many seconds from proof steps (a beat is a write to a pipe; a
+#: proof makes up to a hundred thousand steps a second)
+STEP_BEAT_INTERVAL = 0.2
 
 #: largest result a child may send (a proof of 10,000 obligations is about 3 MB)
 MAX_MESSAGE = 256 * 1024 * 1024
@@ -157,7 +165,16 @@ def _child(work: Callable, task, write_fd: int, parent: int) -> None:
 
         def beat() -> None:
             os.write(write_fd, b".")
+
+        last = [time.monotonic()]
+
+        def step_beat() -> None:          # at every proof step: one clock read, rarely a write
+            now = time.monotonic()
+            if now - last[0] >= STEP_BEAT_INTERVAL:
+                last[0] = now
+                os.write(write_fd, b".")
         z3bridge.settings.beat = beat
+        z3bridge.settings.step_beat = step_beat
         try:
             message = {"result": work(task)}
         except BaseException as exc:  # noqa: BLE001 - this is what containment is for
@@ -454,9 +471,9 @@ def _finish(child: _Running, selector, stall: float, stalled: bool) -> Outcome:
     _reap(child, selector)
     if stalled:
         return Outcome("failed", message=f"stopped by the watchdog: no progress for "
-                                         f"{stall:g} s (no arithmetic question asked or "
-                                         f"answered within the wall-clock cap, 50 x "
-                                         f"--timeout, and a margin)")
+                                         f"{stall:g} s (no proof step made and no arithmetic "
+                                         f"question asked or answered within the "
+                                         f"wall-clock cap, 50 x --timeout, and a margin)")
     status = child.exited
     message = child.result
     if message is not None and "result" in message and os.WIFEXITED(status) \
@@ -472,3 +489,65 @@ def _finish(child: _Running, selector, stall: float, stalled: bool) -> Outcome:
     return Outcome("failed", message=f"the proof process {how} before giving a verdict "
                                      f"(os._exit, a signal, or a crash in the proof script "
                                      f"or in z3)")
+
+
+# ───────────────────────────── one command ─────────────────────────────
+
+def stall_for(timeout: float) -> float:
+    """The watchdog's limit for a proof with z3 time limit ``timeout``: a child in the middle
+    of a question may take the whole wall-clock cap before its next sign of progress; past
+    that and a margin (10 %, at least 2 s) it is stopped."""
+    from dl.arith import z3bridge
+    cap = z3bridge.budget(timeout)[1]
+    return cap + max(2.0, 0.1 * cap)
+
+
+def contained_command(command: str, work: Callable[[], int], stall: float) -> int:
+    """Run a whole command (``work()`` proves, prints and writes, and returns the exit code)
+    in one contained child, for the commands that run a proof outside ``dl verify``'s gate
+    (``dl explain``, ``dl chain``).  The child writes to the same standard output and error.
+    Returns ``work``'s code; 128 + the signal when a SIGINT or SIGTERM stopped it (promptly:
+    the child is killed, z3 never sees the Ctrl-C); when the child raised (a proof script's
+    exception or ``sys.exit``), ended without a code or was stopped by the watchdog, one line
+    ``command: why`` on standard error and 1 (the proof is not complete), or 4 when the
+    exception is dl's own (a bug).  Without ``fork``, ``work`` runs in this process."""
+    if not can_contain():
+        return work()
+    state = RunState()
+    outcome = run_contained([(0, None)], lambda _task: _command_in_child(work), 1, stall,
+                            state=state)[0]
+    if state.signal:
+        print(f"{command}: interrupted ({signal_name(state.signal)})", file=sys.stderr)
+        return 128 + state.signal
+    value = outcome.value if outcome.kind == "done" else None
+    if isinstance(value, dict) and type(value.get("code")) is int:
+        for name in ("stdout", "stderr"):
+            if value.get(name):
+                getattr(sys, name).write(str(value[name]))
+        return value["code"]
+    if outcome.kind == "done":
+        outcome = Outcome("failed", message=f"internal error: the command returned "
+                                            f"{outcome.value!r}, not an exit code",
+                          internal=True)
+    print(f"{command}: {outcome.message}", file=sys.stderr)
+    return 4 if outcome.internal else 1
+
+
+def _command_in_child(work: Callable[[], int]) -> dict:
+    """``{"code": work(), "stdout": ..., "stderr": ...}``.  A stream that is a file (the
+    terminal, a pipe, a file) is written by the child directly, as it goes (``--progress``);
+    one that is not (a notebook's, a test's capture) is collected here and written by the
+    parent, which holds the real one."""
+    import io
+    kept = {}
+    for name in ("stdout", "stderr"):
+        stream = getattr(sys, name)
+        try:
+            stream.fileno()
+        except (AttributeError, OSError, ValueError):
+            kept[name] = io.StringIO()
+            setattr(sys, name, kept[name])
+    out: dict = {"code": work()}
+    for name, buffer in kept.items():
+        out[name] = buffer.getvalue()
+    return out

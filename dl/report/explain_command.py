@@ -1,7 +1,7 @@
 """``dl explain NAME|FILE.kyx [--entry NAME] [--format text|md|html|tex] [-o OUT]``.
 
 Runs the proof exactly as ``dl verify`` does (the model's proof script when there is one,
-otherwise ``auto``) and renders it with :func:`dl.report.explain.explain`.  Exit status: 0 every
+otherwise ``auto``; in a contained child process, see :func:`run`) and renders it with :func:`dl.report.explain.explain`.  Exit status: 0 every
 explained entry proved, 1 some entry not proved (its explanation is still written), 2 usage,
 unreadable file or parse error (``file:line:col: message``, no traceback).
 
@@ -55,6 +55,21 @@ def _format_for(args) -> str:
 
 
 def run(args) -> int:
+    """The whole command in a contained child (:func:`dl.pipeline.isolate.contained_command`):
+    a proof script's ``sys.exit``, exception, ``os._exit`` or hang ends the child, not this
+    process — one line says why, exit 1 (4 for a bug of dl); Ctrl-C or SIGTERM stops it at
+    once, exit 130 / 143."""
+    from dl.pipeline import isolate
+    timeout = getattr(args, "timeout", 10.0)
+    if not 0 < timeout < float("inf"):
+        print("dl explain: --timeout must be a positive finite number of seconds",
+              file=sys.stderr)
+        return 2
+    return isolate.contained_command("dl explain", lambda: _run(args),
+                                     isolate.stall_for(timeout))
+
+
+def _run(args) -> int:
     from dl.parse import ParseError, parse_archive
     from dl.verify import load_proof_module, read_input, resolve_target, verify_file
 

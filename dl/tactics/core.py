@@ -136,6 +136,9 @@ class ProofSession:
         step of the entry's budget first (BudgetExhausted when there is none left)."""
         if self.budget is not None:
             self.budget.spend()
+        beat = z3bridge.settings.step_beat      # a proof step is progress (the watchdog's)
+        if beat is not None:
+            beat()
         i = self._index(gid)
         try:
             new = self.provable.apply(i, rule, *args)
