@@ -5,7 +5,7 @@ like ``dl verify``.  ``--follower intermediate`` (the default) chains section-5 
 each tracking its predecessor's look-ahead point (dl/chain/model2d.py, proofs/chain2d.py).
 
 Exit status as ``dl verify``: 0 proved, 1 some obligation open (or the proof stopped),
-2 usage error or a file that cannot be written.
+2 usage error or a file that cannot be written, 4 a bug of dl, 130/143 Ctrl-C/SIGTERM.
 
 Wiring (dl/cli.py)::
 
@@ -48,7 +48,8 @@ compositional proof (one proof per link), and print the outline exactly as `dl v
 A file written with -o to models/chain.kyx is proved by `dl verify chain` and explained by
 `dl explain chain` (proofs/chain.py runs the same generated proof, for either follower).
 
-exit status: 0 proved, 1 something open or failed, 2 usage error.
+exit status: 0 proved, 1 something open or failed, 2 usage error, 4 a bug of dl,
+130 / 143 stopped by Ctrl-C / SIGTERM.
 """
 
 

@@ -2,8 +2,9 @@
 
 Runs the proof exactly as ``dl verify`` does (the model's proof script when there is one,
 otherwise ``auto``; in a contained child process, see :func:`run`) and renders it with :func:`dl.report.explain.explain`.  Exit status: 0 every
-explained entry proved, 1 some entry not proved (its explanation is still written), 2 usage,
-unreadable file or parse error (``file:line:col: message``, no traceback).
+explained entry proved, 1 some entry not proved (its explanation is still written; or the proof script ended its
+process at load or in its proof: one line says where), 2 usage, unreadable file or parse error
+(``file:line:col: message``, no traceback), 4 a bug of dl, 130/143 Ctrl-C/SIGTERM.
 
 Wiring (dl/cli.py)::
 
