@@ -5,7 +5,7 @@ like ``dl verify``.  ``--follower intermediate`` (the default) chains section-5 
 each tracking its predecessor's look-ahead point (dl/chain/model2d.py, proofs/chain2d.py).
 
 Exit status as ``dl verify``: 0 proved, 1 some obligation open (or the proof stopped),
-2 usage error or a file that cannot be written.
+2 usage error or a file that cannot be written, 4 a bug of dl, 130/143 Ctrl-C/SIGTERM.
 
 Wiring (dl/cli.py)::
 
@@ -48,7 +48,8 @@ compositional proof (one proof per link), and print the outline exactly as `dl v
 A file written with -o to models/chain.kyx is proved by `dl verify chain` and explained by
 `dl explain chain` (proofs/chain.py runs the same generated proof, for either follower).
 
-exit status: 0 proved, 1 something open or failed, 2 usage error.
+exit status: 0 proved, 1 something open or failed, 2 usage error, 4 a bug of dl,
+130 / 143 stopped by Ctrl-C / SIGTERM.
 """
 
 
@@ -140,6 +141,18 @@ def chain_of(follower: str):
 
 
 def run(args: argparse.Namespace) -> int:
+    """The whole command in a contained child (:func:`dl.pipeline.isolate.contained_command`):
+    a proof script's ``sys.exit`` or exception (``--follower 2d`` runs proofs/chain2d.py) or a
+    hang ends the child — one line, exit 1 (4 for a bug of dl); Ctrl-C or SIGTERM stops it at
+    once, exit 130 / 143."""
+    from dl.pipeline import isolate
+    if not 0 < args.timeout < float("inf"):
+        return _err("dl chain: --timeout must be a positive finite number of seconds")
+    return isolate.contained_command("dl chain", lambda: _run(args),
+                                     isolate.stall_for(args.timeout))
+
+
+def _run(args: argparse.Namespace) -> int:
     from dl.arith import z3bridge
     from dl.parse import ParseError, parse_archive
     from dl.report.text import render_file, summary, to_json
