@@ -152,7 +152,8 @@ SPEC: dict[type, tuple[bool, bool, list]] = {
         ("hits", "int", True, True, 0, (0, 1)),
         ("misses", "int", True, True, 0, (0, 1)),
         ("stored", "int", True, True, 0, (0, 1)),
-        ("rejected", "list[str]", True, True, [], ([], ["f"]))]),
+        ("rejected", "list[str]", True, True, [], ([], ["f"])),
+        ("failed", "list[str]", True, True, [], ([], ["f"]))]),
 }
 CLASSES = list(SPEC)
 

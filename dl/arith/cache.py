@@ -77,12 +77,12 @@ class CacheStats:
     failed: list[str]                 # why an answer could not be stored (the first only)
 
     def __init__(self, hits: int = 0, misses: int = 0, stored: int = 0,
-                 rejected: list[str] | None = None) -> None:
+                 rejected: list[str] | None = None, failed: list[str] | None = None) -> None:
         self.hits = hits
         self.misses = misses
         self.stored = stored
         self.rejected = [] if rejected is None else rejected
-        self.failed = []
+        self.failed = [] if failed is None else failed
 
 
 def load_user_key(home: Path | None = None, notes: list[str] | None = None) -> bytes:
