@@ -81,14 +81,21 @@ MUTANTS = [
     # the envelopes count on more acceleration than the drift leaves, or on too little
     ("envelopes-count-on-full-acceleration", "Kp<=K-J*T", "Kp<=K", 2),
     ("envelopes-count-on-too-little", "& 2*Kp>=K &", "&", 2),
-    ("test-forgets-the-drift", "+ Kp*J*T^3/3 + 2*u*(K*T+J*T^2/2)", "+ 2*u*(K*T)", 1),
+    # z3 works its whole budget on this one (75 s of the default run): a long campaign
+    pytest.param("test-forgets-the-drift", "+ Kp*J*T^3/3 + 2*u*(K*T+J*T^2/2)", "+ 2*u*(K*T)", 1,
+                 marks=pytest.mark.slow, id="test-forgets-the-drift"),
     ("window-of-S1", "2*Kp*(hi-lo) >= (Vhi-Vlo)^2 + (2*Kp*T + 2*Kp*T + 2*K*T + J*T^2)*(Vhi-Vlo)",
      "2*Kp*(hi-lo) >= (Vhi-Vlo)^2 + (2*Kp*T + 2*Kp*T)*(Vhi-Vlo)", 5),
     ("drift-doubled", "v<=W0+a*t+J*t^2/2", "v<=W0+a*t+J*t^2", 0),
 ]
 
 
-@pytest.mark.parametrize("name,old,new,index", MUTANTS, ids=[m[0] for m in MUTANTS])
+def _name(m):
+    return m.values[0] if hasattr(m, "values") else m[0]
+
+
+@pytest.mark.parametrize("name,old,new,index", MUTANTS,
+                         ids=[None if hasattr(m, "values") else m[0] for m in MUTANTS])
 def test_mutant_is_not_proved(tmp_path, source, name, old, new, index):
     assert source.count(old) == 1, f"mutation target {old!r} occurs {source.count(old)} times"
     path = tmp_path / f"{name}.kyx"
@@ -98,4 +105,5 @@ def test_mutant_is_not_proved(tmp_path, source, name, old, new, index):
 
 
 def test_enough_mutants():
-    assert len(MUTANTS) >= 8 and len({m[0] for m in MUTANTS}) == len(MUTANTS)
+    names = [_name(m) for m in MUTANTS]
+    assert len(MUTANTS) >= 8 and len(set(names)) == len(MUTANTS)
