@@ -61,8 +61,15 @@ The proof cache holds z3 answers in ~/.cache/dl-verify/answers (or $XDG_CACHE_HO
 or --cache DIR), authenticated by a key that only ever lives in ~/.cache/dl-verify/key;
 --recheck and --no-cache never read it.
 
+Vacuity (--vacuity, default quick): after a proof, exact witnesses that its runs exist (the
+precondition, each loop head and ODE domain, the controller), a kernel proof when they do not
+(the verdict line reads PROVED (vacuous: ...)), and a certified time-lock search (a warning:
+"time-lock: v >= 0 blocks at v = 0 with v' = -1 < 0"); mark an intended one with
+{x'=f & Q} @saturation(v >= 0).
+
 exit status: 2 if any file or entry is an input error (others are still verified), else 1
-if something is open/refuted/failed, else 0 (all proved).
+if something is open/refuted/failed, or proved but vacuous (unless --allow-vacuous), or
+time-locked at an unmarked atom under --strict, else 0 (all proved).
 """
 
 
@@ -167,6 +174,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print only one line per entry and the summary")
     v.add_argument("--progress", action="store_true",
                    help="print each obligation to stderr as it is sent to z3")
+    # vacuity (issue 22, dl/vacuity/): checks after each proof; what fails the gate
+    v.add_argument("--vacuity", choices=("off", "quick", "full"), default="quick",
+                   help="checks that a proved entry's runs exist (precondition, loop head, "
+                        "domains, controller) and a certified time-lock search: off, quick "
+                        "(default) or full (also the non-blocking proof)")
+    v.add_argument("--allow-vacuous", action="store_true",
+                   help="a proved entry that the checks show vacuous does not fail the run")
+    v.add_argument("--strict", action="store_true",
+                   help="a certified time-lock fails the run unless its blocking atom is "
+                        "marked @saturation(...) in the model")
 
     rp = sub.add_parser("report", help="merge JSON reports of shards (dl report merge)")
     rsub = rp.add_subparsers(dest="report_command", metavar="ACTION")
@@ -285,6 +302,8 @@ def cmd_verify(args) -> int:
                   flush=True)
 
     cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())
+    from dl import vacuity
+    vacuity.settings.effort = args.vacuity
     try:
         results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
                            cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
@@ -311,7 +330,7 @@ def cmd_verify(args) -> int:
             fh.write(gate.junit(results))
     if not to_stdout:
         print(summary(results))
-    return exit_code(results)
+    return exit_code(results, args.allow_vacuous, args.strict)
 
 
 def version_text() -> str:
@@ -333,16 +352,26 @@ def version_text() -> str:
     return f"dl-verify {mine} (z3 {z3v}, sympy {spv})"
 
 
-def exit_code(results) -> int:
+def exit_code(results, allow_vacuous: bool = False, strict: bool = False) -> int:
+    """2 for an input error; 1 if an entry is not proved, or proved but vacuous (unless
+    ``allow_vacuous``), or time-locked at an unmarked atom under ``strict``; else 0."""
     if any(r.error or any(e.input_error for e in r.entries) for r in results):
         from dl.report.text import shown
         for r in results:
             if r.error:
                 print(shown(r.error), file=sys.stderr)
         return EXIT_USAGE
-    if all(e.status == "proved" for r in results for e in r.entries):
-        return EXIT_PROVED
-    return EXIT_NOT_PROVED
+    if not all(e.status == "proved" for r in results for e in r.entries):
+        return EXIT_NOT_PROVED
+    from dl.vacuity.record import gate_failures
+    failing = [(r, e, why) for r in results for e in r.entries
+               for why in gate_failures(e.vacuity, allow_vacuous, strict)]
+    if failing:
+        from dl.report.text import shown
+        for r, e, why in failing:
+            print(f"{shown(r.file)} #{e.index}: {shown(why)}", file=sys.stderr)
+        return EXIT_NOT_PROVED
+    return EXIT_PROVED
 
 
 def cmd_report(args) -> int:

@@ -14,6 +14,7 @@ from dl.pipeline.locate import project_root, scripts_affected
 from dl.pipeline.results import SCHEMA_VERSION, EntryResult, FileResult
 from dl.records import record
 from dl.tactics.core import Obligation
+from dl.vacuity.record import VacuityReport
 from dl.verify import load_proof_module, read_archive, resolve_target, verify_file
 
 
@@ -276,6 +277,7 @@ def junit(results: list[FileResult]) -> str:
             if e.problem_sha256:
                 lines.append(f'        <property name="problem_sha256" '
                              f'value="{e.problem_sha256}"/>')
+            lines += _vacuity_properties(e)
             lines.append('      </properties>')
             detail = "\n".join(
                 f"[{o.status}] {o.label}" + (f": {o.reason}" if o.status != "proved" and o.reason else "")
@@ -292,6 +294,22 @@ def junit(results: list[FileResult]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _vacuity_properties(e: EntryResult) -> list[str]:
+    """JUnit properties of the vacuity checks: ``vacuity`` (vacuous | time-lock | ok), then
+    one ``vacuity.<check>`` per check with its status and subject."""
+    from xml.sax.saxutils import quoteattr
+    from dl.report.text import shown
+    v = e.vacuity
+    if v is None:
+        return []
+    overall = "vacuous" if v.vacuous else "time-lock" if v.time_locks else "ok"
+    out = [f'        <property name="vacuity" value="{overall}"/>']
+    for i, c in enumerate(v.checks):
+        text = f"{c.status}: {c.subject}" if c.subject else c.status
+        out.append(f'        <property name="vacuity.{i}.{c.kind}" value={quoteattr(shown(text))}/>')
+    return out
+
+
 def results_from_json(doc: dict) -> list[FileResult]:
     """Read back a JSON report (one file, or ``{"files": [...]}``); every entry must carry its
     ``index`` (reports before schema version 1 did not and are refused)."""
@@ -306,7 +324,8 @@ def results_from_json(doc: dict) -> list[FileResult]:
                                            dict(o.get("counterexample", {})))
                                 for o in e["obligations"]],
                                method=e.get("method", ""), input_error=e.get("input_error", False),
-                               index=int(e["index"]), problem=e.get("problem") or "")
+                               index=int(e["index"]), problem=e.get("problem") or "",
+                               vacuity=VacuityReport.from_json(e.get("vacuity")))
                    for e in f["entries"]]
         out.append(FileResult(f["file"], entries, f.get("error", "")))
     return out

@@ -13,6 +13,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Callable
 
+from dl import vacuity
 from dl.arith import z3bridge
 from dl.parse import DefinitionError, Entry, ParseError, parse_archive
 from dl.pipeline.locate import (  # noqa: F401  (public names of dl.verify)
@@ -243,6 +244,7 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
             on_entry(n, len(numbered), entry)
         results.append(_verify_one(entry, index, proof_module, timeout, progress, fallback,
                                    shown))
+        results[-1].vacuity = vacuity.check_entry(entry, results[-1])    # issue 22
         if falsify_dir and results[-1].status == "open":
             _try_to_falsify(entry, results[-1], Path(falsify_dir), index)
     return FileResult(shown, results)

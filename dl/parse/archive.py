@@ -122,7 +122,7 @@ class TacticText:
         _set(self, "line", line)
 
 
-@record(frozen=True, uncompared=("line", "index"))
+@record(frozen=True, uncompared=("line", "index", "saturations"))
 class Entry:
     """One ``ArchiveEntry``/``Lemma``/``Theorem``/``Exercise``.
 
@@ -133,6 +133,10 @@ class Entry:
     ``error`` is set (``file:line:col: message``) when the entry could not be read: then
     ``problem`` is only the placeholder ``true``, ``definitions``, ``program_variables`` and
     ``tactics`` are empty, and :meth:`expanded_problem` raises, so nothing can prove it.
+
+    ``saturations`` are the domain atoms marked ``@saturation(...)`` after an ODE of the
+    Problem (intended physical saturation: a time-lock at them is expected, see
+    :mod:`dl.vacuity`); a hint like ``@invariant``, no part of the meaning (not compared).
     """
     kind: str
     name: str
@@ -145,12 +149,13 @@ class Entry:
     shared: Definitions
     index: int                  # position, like line: not content (not compared)
     error: str | None
+    saturations: tuple[Formula, ...]
 
     def __init__(self, kind: str, name: str, meta: tuple[tuple[str, str], ...],
                  definitions: Definitions, program_variables: tuple[str, ...], problem: Formula,
                  tactics: tuple[TacticText, ...] = (), line: int = 0,
                  shared: Definitions = _NO_DEFINITIONS, index: int = 0,
-                 error: str | None = None) -> None:
+                 error: str | None = None, saturations: tuple[Formula, ...] = ()) -> None:
         if error is not None and not isinstance(error, str):
             raise TypeError("Entry.error must be a 'file:line:col: message' string or None")
         _set(self, "kind", kind)
@@ -166,6 +171,7 @@ class Entry:
              else Definitions(tuple(shared)))
         _set(self, "index", index)
         _set(self, "error", error)
+        _set(self, "saturations", tuple(saturations))
 
     def get_meta(self, key: str, default: str | None = None) -> str | None:
         for k, v in self.meta:

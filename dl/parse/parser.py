@@ -73,6 +73,7 @@ class ExprParser:
         self.allow_old = allow_old
         self.bound: list[str] = []          # quantified variables and definition parameters
         self.dot: str | None = None         # what a legacy dot term (.) stands for
+        self.saturations: list[Formula] = []   # @saturation(...) atoms, in reading order
 
     # ─────────────── helpers ───────────────
 
@@ -656,8 +657,11 @@ class ExprParser:
     def annotation(self, p: Program) -> Program:
         at = self.advance()
         t = self.peek()
+        if t.kind == IDENT and t.value == "saturation":
+            return self.saturation(at, p)
         if not (t.kind == IDENT and t.value == "invariant"):
-            raise self.fail(t, f"unknown annotation: expected @invariant(...), found {t.describe()}")
+            raise self.fail(t, f"unknown annotation: expected @invariant(...) or "
+                               f"@saturation(...), found {t.describe()}")
         self.advance()
         opened = self.expect("(", after="@invariant")
         saved, self.allow_old = self.allow_old, True
@@ -674,6 +678,37 @@ class ExprParser:
         if isinstance(p, ODE):
             return ODE(p.equations, p.domain, p.invariants + tuple(fs))
         raise self.error(at, "@invariant must follow a loop {...}* or an ODE {x'=...}")
+
+    def saturation(self, at: Token, p: Program) -> Program:
+        """``{x'=f & Q} @saturation(A1, ...)``: atoms of ``Q`` where the evolution is meant to
+        stop (a braking car at ``v >= 0``); kept aside (``Entry.saturations``), the program
+        is unchanged.  Each must be a conjunct of the domain, so a mark cannot silence a
+        time-lock at another atom."""
+        self.advance()
+        opened = self.expect("(", after="@saturation")
+        found = []
+        while True:
+            tok = self.peek()
+            f = self.formula()
+            found.append((tok, f))
+            if not self.at(","):
+                break
+            self.advance()
+        self.expect(")", opened)
+        if not isinstance(p, ODE):
+            raise self.error(at, "@saturation must follow an ODE {x'=... & Q}")
+        parts, work = [], [p.domain]
+        while work:
+            g = work.pop()
+            if isinstance(g, And):
+                work += [g.right, g.left]
+            else:
+                parts.append(g)
+        for tok, f in found:
+            if f not in parts:
+                raise self.error(tok, f"@saturation({f}): not an atom of the ODE's domain")
+            self.saturations.append(f)
+        return p
 
     def if_statement(self) -> Program:
         self.advance()                                  # 'if'

@@ -576,6 +576,7 @@ class _Reader:
         t = stream.peek()
         if t.offset != end:
             raise p.fail(t, f"unexpected {t.describe()}")
+        self.saturations = tuple(p.saturations)
         return result
 
     def bodies(self, raws: list[_RawDef], scope: Scope) -> list[Definition]:
@@ -651,7 +652,7 @@ class _Reader:
         problem = self.parse_body("formula", (start, end), scope, ())
         entry = Entry(raw.kind, raw.name, tuple(raw.meta), Definitions(tuple(defs)), variables,
                       problem, tuple(raw.tactics), raw.tok.line, Definitions(tuple(shared)),
-                      index=raw.index)
+                      index=raw.index, saturations=self.saturations)
         try:
             entry.expanded_problem()
         except DefinitionError as e:

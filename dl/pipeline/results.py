@@ -9,6 +9,7 @@ from __future__ import annotations
 from dl.digest import sha256
 from dl.records import record
 from dl.tactics.core import Obligation, ProofSession
+from dl.vacuity.record import VacuityReport
 
 SCHEMA_VERSION = 1       # of the --json report (dl/report/schema/report-v1.json)
 
@@ -25,11 +26,13 @@ class EntryResult:
     input_error: bool                # the entry itself is malformed (exit code 2)
     index: int                       # 0-based position of the entry in its file
     problem: str                     # the expanded Problem, printed as .kyx text ("" if none)
+    vacuity: VacuityReport | None    # what the vacuity checks found (dl.vacuity), if run
 
     def __init__(self, name: str, status: str, seconds: float, message: str,
                  obligations: list[Obligation] | None = None, method: str = "auto",
                  session: ProofSession | None = None, input_error: bool = False,
-                 index: int = -1, problem: str = "") -> None:
+                 index: int = -1, problem: str = "",
+                 vacuity: VacuityReport | None = None) -> None:
         self.name = name
         self.status = status
         self.seconds = seconds
@@ -40,6 +43,7 @@ class EntryResult:
         self.input_error = input_error
         self.index = index
         self.problem = problem
+        self.vacuity = vacuity
 
     def _repr_html_(self) -> str:  # Jupyter display
         from dl.report.explain import result_html
@@ -60,7 +64,8 @@ class EntryResult:
                 "method": self.method, "input_error": self.input_error,
                 "problem": self.problem or None,
                 "problem_sha256": self.problem_sha256 or None,
-                "obligations": [o.as_json() for o in self.obligations]}
+                "obligations": [o.as_json() for o in self.obligations],
+                **({"vacuity": self.vacuity.as_json()} if self.vacuity is not None else {})}
 
 
 def problem_digest(text: str) -> str:

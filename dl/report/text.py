@@ -39,8 +39,11 @@ def render_file(result: FileResult, outline: bool = True) -> str:
             # nothing was attempted: no obligation count, so no "proved" on an error line
             lines.append(f"  => ERROR: the entry was not verified ({e.seconds:.2f} s)")
         else:
-            lines.append(f"  => {e.status.upper()}: {n_ok}/{len(e.obligations)} obligations "
+            note = e.vacuity.note() if e.vacuity is not None else ""
+            head = f"{e.status.upper()} ({shown(note)})" if note else e.status.upper()
+            lines.append(f"  => {head}: {n_ok}/{len(e.obligations)} obligations "
                          f"proved in {e.seconds:.2f} s{share}")
+            lines += vacuity_lines(e, outline)
         if e.status != "proved" and e.message:
             lines.append(f"     {shown(e.message)}")
         if e.problem_sha256:
@@ -48,6 +51,33 @@ def render_file(result: FileResult, outline: bool = True) -> str:
             # printed in the JSON report's "problem"
             lines.append(f"     problem sha256:{e.problem_sha256[:16]}")
     return "\n".join(lines)
+
+
+def vacuity_lines(e, outline: bool = True) -> list[str]:
+    """The vacuity checks under the verdict line: every check in the outline, else only what
+    is wrong (a vacuous check, a time-lock warning)."""
+    v = e.vacuity
+    if v is None:
+        return []
+    out = []
+    for c in v.checks:
+        if c.status == "time-lock":
+            mark = " (marked @saturation)" if c.marked else ""
+            out.append(f"     warning: time-lock: {shown(c.subject)}{mark}")
+            if c.witness:
+                out.append(f"{'':10}at {shown(_state(c.witness))}")
+        elif c.status == "vacuous":
+            out.append(f"     VACUOUS: {shown(c.kind)} — {shown(c.subject)}: {shown(c.detail)}")
+        elif outline:
+            out.append(f"     vacuity {shown(c.kind)}: {shown(c.status)}"
+                       + (f" — {shown(c.subject)}" if c.subject else ""))
+    return out
+
+
+def _state(witness: dict[str, str], limit: int = 14) -> str:
+    items = list(witness.items())
+    text = ", ".join(f"{k}={v}" for k, v in items[:limit])
+    return text + (", …" if len(items) > limit else "")
 
 
 def summary(results: list[FileResult]) -> str:
@@ -59,6 +89,12 @@ def summary(results: list[FileResult]) -> str:
     parts = [f"{n} {k}" for k, n in sorted(counts.items())]
     if errors:
         parts.append(f"{errors} file(s) with errors")
+    vacuous = sum(1 for e in entries if e.vacuity is not None and e.vacuity.vacuous)
+    locked = sum(1 for e in entries if e.vacuity is not None and e.vacuity.time_locks)
+    if vacuous:
+        parts.append(f"{vacuous} vacuous")
+    if locked:
+        parts.append(f"{locked} with a time-lock warning")
     total = sum(e.seconds for e in entries)
     return (f"{len(entries)} entr{'y' if len(entries) == 1 else 'ies'} in {len(results)} "
             f"file(s): {', '.join(parts) or 'nothing to do'} ({total:.2f} s)")

@@ -1,0 +1,52 @@
+"""Vacuity: a proof that says nothing about the system is reported, never passed off as safety
+(issue 22).
+
+After an entry is proved, :func:`check_entry` asks whether its runs exist at all — a
+satisfiable precondition, a non-empty loop head and ODE domains, a controller that can act —
+and whether time can reach the next decision (a certified time-lock search), and returns a
+:class:`VacuityReport` that the pipeline keeps on the entry's result.  The entry's status is
+never changed here (a vacuous statement is still true, and ``proved``); the gate reads
+:func:`gate_failures`.  ``docs/vacuity.md`` says what each check establishes and what not.
+
+``settings.effort`` (``off | quick | full``, the ``--vacuity`` option) is read by the pipeline's
+hook; the library default is ``off`` (the command line's is ``quick``), so a program that
+proves entries through :mod:`dl.verify` pays for the checks only when it asks for them.
+"""
+from __future__ import annotations
+
+from dl.vacuity.record import EFFORTS, Check, VacuityReport, gate_failures
+
+
+class settings:
+    """What ``dl verify --vacuity`` chose; set before the run (forked workers inherit it)."""
+    effort = "off"
+
+
+def check_entry(entry, result, effort: str | None = None,
+                timeout: float | None = None) -> VacuityReport | None:
+    """The vacuity record of a verified entry, or None (checks off, or not proved: a
+    vacuity question is about what a proof says, and an unproved entry says nothing yet)."""
+    effort = settings.effort if effort is None else effort
+    if effort == "off" or result.status != "proved":
+        return None
+    if effort not in EFFORTS:
+        raise ValueError(f"--vacuity takes off, quick or full, not {effort!r}")
+    from dl.vacuity.checks import run_checks
+    session = result.session
+    if timeout is None:
+        timeout = getattr(session, "timeout", 10.0) if session is not None else 10.0
+    saturations = saturation_atoms(entry)
+    return run_checks(entry.expanded_problem(), effort, timeout, session, saturations)
+
+
+def saturation_atoms(entry) -> tuple:
+    """The domain atoms the model marks ``@saturation(...)`` (definitions expanded)."""
+    marked = getattr(entry, "saturations", ()) or ()
+    if not marked:
+        return ()
+    from dl.parse.archive import expand
+    return tuple(expand(f, entry.all_definitions()) for f in marked)
+
+
+__all__ = ["settings", "check_entry", "saturation_atoms", "Check", "VacuityReport",
+           "gate_failures", "EFFORTS"]

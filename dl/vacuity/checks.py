@@ -1,0 +1,428 @@
+"""The vacuity checks of issue 22: is there a run at all, can the controller act, can time
+reach the next decision?
+
+(a) **precondition**: an exact rational witness of ``Pre`` (z3 proposes, the exact evaluator
+    decides), or a kernel proof of ``¬Pre`` — then the entry is *vacuous*.
+(b) **loop-head** and **domain**: the state at each loop's head (and the proof's loop
+    invariant there), and each ODE's domain at the state where the ODE starts, have an exact
+    witness *reached* from an exact initial state by an exact re-run of the discrete steps
+    before it (the first iteration); or a kernel proof of ``Pre -> [steps]¬Q`` — the ODE
+    never runs, no loop iteration completes: vacuous.
+(c) **controller**: a run of the loop body's discrete part passes every test from a reachable
+    state (evidence as in (b)); or a kernel proof of ``Pre -> [steps; ctrl]false``: vacuous.
+(d) **time-lock**: for a loop whose ODE has a clock (``t' = 1``, ``t <= T`` in the domain) and
+    other domain atoms, a search for a reachable state right after the controller with
+    ``t < T`` where no evolution of positive length stays in the domain: the domain false
+    there, or an atom ``p <= q`` at its boundary ``p = q`` whose Lie derivative along the ODE,
+    evaluated exactly at that state, points out (``(p - q)' > 0``), or an atom ``p = q`` with
+    ``(p - q)' ≠ 0``.  The search asks z3 for such a state at every atom's boundary (the
+    adversarial part), and with random boxes around random points (the random part, seeded);
+    a state is reported only after the exact re-run.  Nothing found is evidence, not proof.
+(e) **non-blocking** (``--vacuity full``): the formula that rules time-lock out, proved by
+    :mod:`dl.vacuity.nonblocking` when it is there.
+
+What the witnesses of (b)-(d) do *not* establish: they are about the first decision of each
+loop (the states reached from ``Pre`` through discrete steps only); a state reached after an
+ODE is not searched here.  A witness says "there is a run"; it never says "every run goes on".
+"""
+from __future__ import annotations
+
+import numpy as np
+import z3
+
+from dl.kernel import Provable, Sequent
+from dl.kernel.ode import lie_derivative
+from dl.printer import pretty
+from dl.semantics import free_vars
+from dl.sim.evaluate import Unsupported, fraction_to_z3
+from dl.sim.simulate import split_problem
+from dl.syntax import (
+    And, Box, Cmp, Compose, FalseF, Formula, Imply, Minus, Not, Number, ODE, Program, Var,
+)
+from dl.vacuity.record import Check, VacuityReport
+from dl.vacuity.structure import LoopSite, ODESite, clock, sites
+from dl.vacuity.symbolic import Encoder, Query, shown_state
+
+SHORT = 90                 # a subject longer than this is shortened in the report
+RANDOM_TRIES = {"quick": 2, "full": 6}    # random-box time-lock queries per atom
+
+
+def short(f) -> str:
+    text = pretty(f)
+    return text if len(text) <= SHORT else text[:SHORT - 1] + "…"
+
+
+def kernel_proves(goal: Formula, timeout: float) -> bool:
+    """Does ``auto`` prove ``⊢ goal`` through the kernel?  Decided as the verdict step decides
+    ``proved``: the kernel's own Provable, no open premise, conclusion exactly ``⊢ goal``."""
+    from dl.tactics.auto import auto
+    from dl.tactics.core import ProofSession, TacticFailed
+    session = ProofSession(goal, timeout=timeout)
+    try:
+        auto(session)
+    except TacticFailed:
+        return False
+    p = session.provable
+    return type(p) is Provable and p.proved and p.conclusion == Sequent((), (goal,))
+
+
+def _boxed(steps: tuple[Program, ...], body: Formula) -> Formula:
+    if not steps:
+        return body
+    prog = steps[0]
+    for s in steps[1:]:
+        prog = Compose(prog, s)
+    return Box(prog, body)
+
+
+def loop_invariants(session) -> list[Formula]:
+    """The invariants the proof used for loops (the kernel's ``loop`` steps)."""
+    if session is None or getattr(session, "provable", None) is None:
+        return []
+    out: list[Formula] = []
+    for st in session.provable.steps:
+        if st.rule == "loop" and len(st.args) >= 2 and isinstance(st.args[1], Formula) \
+                and st.args[1] not in out:
+            out.append(st.args[1])
+    return out
+
+
+class _Run:
+    def __init__(self, problem: Formula, effort: str, timeout: float, session, saturations):
+        self.problem = problem
+        self.effort = effort
+        self.timeout = timeout
+        self.session = session
+        self.saturations = list(saturations)
+        self.checks: list[Check] = []
+
+    def add(self, *args, **kw) -> Check:
+        c = Check(*args, **kw)
+        self.checks.append(c)
+        return c
+
+    def run(self) -> list[Check]:
+        try:
+            sp = split_problem(self.problem)
+        except Unsupported as exc:
+            self.add("precondition", "not applicable", "", f"not checked: {exc}")
+            return self.checks
+        self.sp = sp
+        self.encoder = Encoder(sp.variables)
+        if not self.precondition():
+            return self.checks
+        loops, odes, notes = sites(sp.program)
+        invariants = loop_invariants(self.session)
+        reached = {}
+        for site in loops:
+            reached[site.number] = self.loop_head(site, invariants if len(loops) == 1 else [])
+        stuck = {site.number for site in loops if not self.controller(site)}
+        for site in odes:
+            if site.loop is not None and site.loop.number in stuck:
+                self.add("domain", "not applicable", f"ODE {site.number}",
+                         f"the controller of loop {site.loop.number} never lets it start")
+            else:
+                self.domain(site)
+        for site in loops:
+            self.time_lock(site)
+        for note in notes:
+            self.add("loop-head", "not applicable", "", note)
+        if self.effort == "full":
+            self.non_blocking()
+        return self.checks
+
+    # (a)
+    def precondition(self) -> bool:
+        pre = self.sp.pre
+        q = Query(self.encoder, pre, ())
+        w = q.solve()
+        if w is not None:
+            self.add("precondition", "witness", short(pre),
+                     "an exact rational state satisfies it (proposed by z3, checked exactly)",
+                     shown_state(w[0], sorted(free_vars(pre))))
+            return True
+        if kernel_proves(Not(pre), self.timeout):
+            self.add("precondition", "vacuous", short(pre),
+                     "no state satisfies it: the kernel proves ¬Pre")
+            return False
+        self.add("precondition", "not shown", short(pre), f"no witness found (z3: {q.answer})")
+        return True
+
+    # (b) the loop's head
+    def loop_head(self, site: LoopSite, invariants: list[Formula]):
+        q = Query(self.encoder, self.sp.pre, site.prefix)
+        w = q.solve()
+        where = f"loop {site.number}"
+        if w is None:
+            if kernel_proves(Imply(self.sp.pre, _boxed(site.prefix, FalseF())), self.timeout):
+                self.add("loop-head", "vacuous", where,
+                         "no run from Pre reaches the loop: the kernel proves Pre -> [steps]false")
+            else:
+                self.add("loop-head", "not shown", where, f"no reachable state found (z3: {q.answer})")
+            return None
+        from dl.arith.exact import NotEvaluable, eval_formula
+        for j in invariants:
+            try:
+                ok = eval_formula(j, w[1]) is True
+            except NotEvaluable:
+                ok = False
+            if ok:
+                self.add("loop-head", "witness", f"{where}, invariant {short(j)}",
+                         "a reachable state (an exact initial state, the steps before the loop "
+                         "re-run exactly) satisfies the proof's invariant",
+                         shown_state(w[1], sorted(free_vars(j))))
+            else:
+                self.add("loop-head", "not shown", f"{where}, invariant {short(j)}",
+                         "the reached state does not satisfy it exactly")
+        if not invariants:
+            self.add("loop-head", "witness", where,
+                     "a reachable state at the loop's head (exact initial state, steps before "
+                     "the loop re-run exactly)", shown_state(w[1]))
+        return w
+
+    # (b) the domains
+    def domain(self, site: ODESite) -> None:
+        dom = site.ode.domain
+        where = f"ODE {site.number} domain {short(dom)}"
+        q = Query(self.encoder, self.sp.pre, site.prefix)
+        w = q.solve(dom)
+        if w is not None:
+            self.add("domain", "witness", where,
+                     "holds at a reachable state where the ODE starts (exact initial state, the "
+                     "steps before it re-run exactly)", shown_state(w[1], sorted(free_vars(dom))))
+            return
+        goal = Imply(self.sp.pre, _boxed(site.prefix, Not(dom)))
+        if kernel_proves(goal, self.timeout):
+            self.add("domain", "vacuous", where,
+                     "false wherever the ODE starts from an initial state: the kernel proves "
+                     "Pre -> [steps]¬Q" + ("; no loop iteration completes" if site.loop else ""))
+            return
+        self.add("domain", "not shown", where, f"no reachable state in the domain found "
+                                               f"(z3: {q.answer})")
+
+    # (c)
+    def controller(self, site: LoopSite) -> bool:
+        """False when the controller is proved never to pass (vacuous)."""
+        where = f"loop {site.number} controller"
+        if not site.controller:
+            self.add("controller", "not applicable", where, "the body has no discrete part")
+            return True
+        q = Query(self.encoder, self.sp.pre, site.prefix + site.controller)
+        w = q.solve()
+        if w is not None:
+            self.add("controller", "witness", where,
+                     "a run of the controller passes every test at a reachable state (the "
+                     "first decision, re-run exactly)", shown_state(w[1]))
+            return True
+        goal = Imply(self.sp.pre, _boxed(site.prefix + site.controller, FalseF()))
+        if kernel_proves(goal, self.timeout):
+            self.add("controller", "vacuous", where,
+                     "every choice fails a test at every initial state: the kernel proves "
+                     "Pre -> [steps; ctrl]false")
+            return False
+        self.add("controller", "not shown", where, f"no passing run found (z3: {q.answer})")
+        return True
+
+    # (d)
+    def time_lock(self, site: LoopSite) -> None:
+        ode = site.ode
+        where = f"loop {site.number}"
+        found = clock(ode) if ode is not None else None
+        if found is None:
+            self.add("time-lock", "not applicable", where,
+                     "no ODE with a clock t'=1 and t<=T in its domain after the controller")
+            return
+        t, bound, others = found
+        T = bound.right if bound.left == Var(t) else bound.left
+        before = Cmp("<", Var(t), T)
+        env_vars = environment(site, t)
+        plant = [a for a in others if not _is_environment(a, ode, env_vars)]
+        env = [a for a in others if _is_environment(a, ode, env_vars)]
+        if not others:
+            self.add("time-lock", "not applicable", where, "the domain has only the clock bound")
+            return
+        if not plant:
+            self.add("time-lock", "not applicable", where,
+                     "the domain constrains only the clock and the environment (variables "
+                     "driven by x := * choices), whose own choices may stop it")
+            return
+        q = Query(self.encoder, self.sp.pre, site.prefix + site.controller)
+        hits: list[Check] = []
+        # a controlled atom false right after the controller, the environment's true: the
+        # ODE has no run at all (not even one of length zero)
+        w = q.solve(conj_of([before] + env + [Not(conj_of(plant))]))
+        if w is not None:
+            hits.append(Check("time-lock", "time-lock",
+                              f"the domain {short(ode.domain)} is false right after the "
+                              f"controller",
+                              f"certified: a reachable state (exact initial state, controller "
+                              f"re-run exactly) with {t} < {pretty(T)} and the environment's "
+                              f"atoms true where the ODE has no run at all",
+                              shown_state(w[1])))
+        rng = np.random.default_rng(22)
+        for atom in plant:
+            if len(hits) >= 3:
+                break
+            if not (isinstance(atom, Cmp) and atom.op in ("<=", ">=", "=")):
+                continue
+            rest = [_strict(a) for a in others if a is not atom]
+            if any(r is None for r in rest):
+                continue            # another atom cannot be made strict: no certificate
+            hit = self._blocking(q, ode, before, atom, rest, rng)
+            if hit is not None:
+                hits.append(hit)
+        if hits:
+            self.checks += hits
+            return
+        self.add("time-lock", "none found", where,
+                 f"searched the first decision for a state with {t} < {pretty(T)} where a "
+                 f"controlled atom of the domain is at its boundary and leaves it, every other "
+                 f"atom strictly inside ({len(plant)} atom(s), adversarial and random z3 "
+                 f"proposals, re-run exactly); evidence, not a proof")
+
+    def _blocking(self, q: Query, ode: ODE, before: Formula, atom: Cmp, rest, rng
+                  ) -> Check | None:
+        a, b = atom.left, atom.right
+        # ``a <= b`` leaves immediately at a = b when (a - b)' > 0, ``a >= b`` when it is < 0,
+        # ``a = b`` when it is not 0 (with (a - b)' = 0 the first-order argument says nothing)
+        try:
+            dg = lie_derivative(Minus(a, b), ode)
+        except Exception:          # a term the kernel cannot differentiate: no certificate
+            return None
+        rel = {"<=": ">", ">=": "<", "=": "!="}[atom.op]
+        leave = Cmp(rel, dg, Number(0))
+        goal = conj_of([before, Cmp("=", a, b), leave] + rest)
+        w = q.solve(goal)
+        tries = 0
+        while w is None and tries < RANDOM_TRIES.get(self.effort, 2) and \
+                q.answer in ("sat", "unknown"):
+            tries += 1
+            w = q.solve(goal, extra=self._random_box(rng))
+        if w is None:
+            return None
+        from dl.arith.exact import eval_term
+        state = w[1]
+        value = eval_term(dg, state)
+        try:
+            db = eval_term(lie_derivative(b, ode), state)
+        except Exception:
+            db = None
+        lhs = pretty(a) if isinstance(a, Var) else f"({pretty(a)})"
+        how = f"{lhs}' = {value}" if db == 0 else f"({pretty(Minus(a, b))})' = {value}"
+        rel = {">": "> 0", "<": "< 0", "!=": "≠ 0"}[rel]
+        subject = f"{pretty(atom)} blocks at {pretty(a)} = {pretty(b)} with {how} {rel}"
+        marked = any(_same_atom(atom, s) for s in self.saturations)
+        return Check("time-lock", "time-lock", subject,
+                     f"certified: a reachable state right after the controller (exact initial "
+                     f"state, controller re-run exactly) with {pretty(before)}, "
+                     f"{pretty(a)} = {eval_term(b, state)} on the atom's boundary, its Lie "
+                     f"derivative pointing out (evaluated exactly) and every other domain atom "
+                     f"strictly inside" + ("; marked @saturation" if marked else ""),
+                     shown_state(state), marked)
+
+    def _random_box(self, rng):
+        """Random boxes around random points for a few initial variables (seeded)."""
+        names = self.encoder.names
+        picks = rng.choice(len(names), size=min(3, len(names)), replace=False)
+        out = []
+        from fractions import Fraction
+        for i in picks:
+            c = Fraction(float(rng.uniform(-10, 10))).limit_denominator(100)
+            v = self.encoder.initial[names[i]]
+            out += [v >= fraction_to_z3(c - 1), v <= fraction_to_z3(c + 1)]
+        return z3.And(*out)
+
+    # (e)
+    def non_blocking(self) -> None:
+        try:
+            from dl.vacuity.nonblocking import nonblocking
+        except ImportError:
+            self.add("non-blocking", "not shown", "", "not available")
+            return
+        try:
+            nb = nonblocking(self.problem, self.timeout)
+        except Exception as exc:        # the prover's failure proves nothing either way
+            self.add("non-blocking", "not shown", "", f"the prover stopped: {exc}")
+            return
+        provable = getattr(nb, "provable", None)
+        if getattr(nb, "status", "") == "proved" and \
+                (provable is None or (type(provable) is Provable and provable.proved)):
+            self.add("non-blocking", "proved", "", getattr(nb, "detail", ""))
+        else:
+            why = getattr(nb, "detail", "") or "not shown"
+            self.add("non-blocking", "not shown", "", why)
+
+
+def conj_of(fs) -> Formula:
+    out = fs[-1]
+    for f in reversed(fs[:-1]):
+        out = And(f, out)
+    return out
+
+
+def _strict(atom: Formula) -> Formula | None:
+    """The atom's interior (``a < b`` for ``a <= b``); None for an equation or a non-atom."""
+    if isinstance(atom, Cmp):
+        if atom.op in ("<", ">", "!="):
+            return atom
+        if atom.op in ("<=", ">="):
+            return Cmp(atom.op[0], atom.left, atom.right)
+    return None
+
+
+def environment(site: LoopSite, clock_var: str) -> frozenset[str]:
+    """The environment's ODE variables: those whose right-hand sides read only variables the
+    controller picks by ``x := *`` (the environment's choices), constants and other
+    environment variables.  An ODE variable driven by a value the controller *computes*
+    (``x := e``) is the plant's."""
+    from dl.syntax import AssignAny, Assign
+    chosen: set[str] = set()
+    computed: set[str] = set()
+    work = list(site.controller)
+    while work:
+        p = work.pop()
+        if isinstance(p, AssignAny):
+            chosen.add(p.name)
+        elif isinstance(p, Assign):
+            computed.add(p.name)
+        elif hasattr(p, "first"):
+            work += [p.first, p.second]
+        elif hasattr(p, "left") and isinstance(p.left, Program):
+            work += [p.left, p.right]
+    computed -= chosen
+    ode = site.ode
+    evolved = {x for x in ode.variables if x != clock_var}
+    plant = set()
+    changed = True
+    while changed:
+        changed = False
+        for x, rhs in ode.equations:
+            if x in evolved and x not in plant and free_vars(rhs) & (computed | plant):
+                plant.add(x)
+                changed = True
+    return frozenset(evolved - plant)
+
+
+def _is_environment(atom: Formula, ode: ODE, env_vars: frozenset[str]) -> bool:
+    evolved = set(ode.variables) & free_vars(atom)
+    return bool(evolved) and evolved <= env_vars
+
+
+def _same_atom(atom: Cmp, marked: Formula) -> bool:
+    """``atom`` is the marked atom, or the same one written the other way round."""
+    if atom == marked:
+        return True
+    flip = {"<=": ">=", ">=": "<=", "<": ">", ">": "<", "=": "=", "!=": "!="}
+    return isinstance(marked, Cmp) and marked.op == flip[atom.op] and \
+        marked.left == atom.right and marked.right == atom.left
+
+
+def run_checks(problem: Formula, effort: str = "quick", timeout: float = 10.0, session=None,
+               saturations=()) -> VacuityReport:
+    import time
+    start = time.perf_counter()
+    checks = _Run(problem, effort, timeout, session, saturations).run()
+    return VacuityReport(effort, checks, time.perf_counter() - start)
+
+
+__all__ = ["run_checks", "kernel_proves", "loop_invariants"]
