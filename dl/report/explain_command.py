@@ -42,6 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write to OUT (default: standard output)")
     parser.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                         help="z3 time limit per obligation (default 10)")
+    parser.add_argument("--vacuity", choices=("off", "quick", "full"), default="quick",
+                        help="the vacuity section's effort (as dl verify --vacuity)")
 
 
 def _format_for(args) -> str:
@@ -81,6 +83,8 @@ def run(args) -> int:
             print(f"{proof}: cannot load the proof script: {type(exc).__name__}: {exc}",
                   file=sys.stderr)
             return 2
+    from dl import vacuity
+    vacuity.settings.effort = getattr(args, "vacuity", "quick")
     result = verify_file(model, args.entry, module, timeout=getattr(args, "timeout", 10.0))
     if result.error:
         print(result.error, file=sys.stderr)

@@ -744,10 +744,41 @@ def build_document(result, entry=None, overview: str | None = None) -> Doc:
     if rows:
         blocks.append(Sec("All arithmetic obligations", "", 1,
                           [Table(["status", "z3 time", "obligation"], rows)], anchor="obligations"))
+    vacuity = _vacuity_section(getattr(result, "vacuity", None))
+    if vacuity is not None:
+        blocks.append(vacuity)
     schemas = schemas if session is not None else {}
     from dl.report.text import shown
     title = shown(result.name)          # one line, unprintable characters escaped (a name is file text)
     return Doc(title, status, summary, blocks, schemas, ab)
+
+
+def _vacuity_section(v) -> Sec | None:
+    """What the vacuity checks found (issue 22), each check with its evidence and witness."""
+    if v is None:
+        return None
+    sec = Sec("Vacuity: does the proof say something about the system's runs?", "", 1,
+              anchor="vacuity")
+    if v.vacuous:
+        sec.blocks.append(Para([Strong("Vacuous. "), "The statement is true, but the kernel "
+                                "proves that its runs stop before the part named below: the "
+                                "proof says nothing about the system past it."], "hint"))
+    elif v.time_locks:
+        sec.blocks.append(Para([Strong("Time-lock. "), "A reachable state where time cannot go "
+                                "on: the proof says nothing about what the system does next "
+                                "(marked @saturation: intended)."], "hint"))
+    sec.blocks.append(Para(["A witness is an exact rational state checked by the exact "
+                            "evaluator (a theorem that the set is not empty); vacuous is a "
+                            "kernel proof that it is empty; none found is a search that "
+                            "found nothing (evidence, not proof). docs/vacuity.md."], "note"))
+    items = []
+    for c in v.checks:
+        witness = ", ".join(f"{k}={x}" for k, x in c.witness.items())
+        items.append([Strong(f"{c.kind}: {c.status}" + (" (@saturation)" if c.marked else "")),
+                      (f" — {c.subject}" if c.subject else ""), f". {c.detail}" if c.detail else "",
+                      f". Witness: {witness}" if witness else ""])
+    sec.blocks.append(Bullets(items))
+    return sec
 
 
 def _dedent(text: str) -> str:

@@ -58,6 +58,34 @@ def plot_traces(traces: list[Trace], out: str | Path, title: str = "",
     return out
 
 
+ZERO_LENGTH = 1e-9      # an ODE segment this short is drawn as a zero-length interval
+
+
+def zero_length_times(trace: Trace) -> list[float]:
+    """The times at which an ODE segment of the run has (about) zero length: the evolution
+    could not go on there — the trace of a time-lock (issue 22).  Read from the run's
+    choices (the durations it chose), so a replayed trace shows the same marks."""
+    out, now = [], 0.0
+    for c in trace.choices:
+        if c.get("kind") != "ode":
+            continue
+        d = float(c.get("duration", 0.0))
+        if d <= ZERO_LENGTH:
+            out.append(now)
+        now += d
+    return out
+
+
+def _mark_zero_length(ax, traces) -> None:
+    """A red tick on the time axis at every zero-length interval, labelled once."""
+    first = True
+    for tr in traces:
+        for t in zero_length_times(tr):
+            ax.axvline(t, color="red", lw=0.8, alpha=0.5, ls=":",
+                       label="zero-length interval (time cannot go on)" if first else None)
+            first = False
+
+
 def _series(trace: Trace, key):
     return [p.time for p in trace.points], [key(p.state) for p in trace.points]
 
@@ -123,6 +151,7 @@ def _plot_follow(plt, traces, highlight):
         ax2.set_title("distance over time")
     ax2.set_xlabel("time")
     ax2.grid(alpha=0.3)
+    _mark_zero_length(ax2, [highlight] if highlight is not None else traces)
     ax2.legend(loc="best", fontsize=8)
     return fig
 
@@ -188,6 +217,7 @@ def _plot_chain(plt, traces, highlight, robots):
         bands.set_ylabel("|r(k-1) - rk|")
         bands.set_title("every link's distance over time")
     bands.set_xlabel("time")
+    _mark_zero_length(bands, [highlight] if highlight is not None else traces)
     bands.grid(alpha=0.3)
     if n <= 12:                      # a legend for 32 robots hides the picture
         paths.legend(loc="best", fontsize=8)
@@ -214,5 +244,8 @@ def _plot_variables(plt, traces, highlight):
                 ax.plot(ts[-1:], vs[-1:], "x", color="red", ms=8, mew=2)
         ax.set_ylabel(n)
         ax.grid(alpha=0.3)
+        _mark_zero_length(ax, [main])
     axes[-1, 0].set_xlabel("time")
+    if zero_length_times(main):
+        axes[0, 0].legend(loc="best", fontsize=8)
     return fig

@@ -27,7 +27,8 @@ ODE is not searched here.  A witness says "there is a run"; it never says "every
 """
 from __future__ import annotations
 
-import numpy as np
+import random
+
 import z3
 
 from dl.kernel import Provable, Sequent
@@ -35,12 +36,11 @@ from dl.kernel.ode import lie_derivative
 from dl.printer import pretty
 from dl.semantics import free_vars
 from dl.sim.evaluate import Unsupported, fraction_to_z3
-from dl.sim.simulate import split_problem
 from dl.syntax import (
     And, Box, Cmp, Compose, FalseF, Formula, Imply, Minus, Not, Number, ODE, Program, Var,
 )
 from dl.vacuity.record import Check, VacuityReport
-from dl.vacuity.structure import LoopSite, ODESite, clock, sites
+from dl.vacuity.structure import LoopSite, ODESite, clock, sites, split_problem
 from dl.vacuity.symbolic import Encoder, Query, shown_state
 
 SHORT = 90                 # a subject longer than this is shortened in the report
@@ -95,6 +95,14 @@ class _Run:
         self.session = session
         self.saturations = list(saturations)
         self.checks: list[Check] = []
+        self.queries: dict = {}
+
+    def query(self, steps) -> Query:
+        """One z3 query per sequence of steps, shared by the checks that ask about it."""
+        key = tuple(steps)
+        if key not in self.queries:
+            self.queries[key] = Query(self.encoder, self.sp.pre, key)
+        return self.queries[key]
 
     def add(self, *args, **kw) -> Check:
         c = Check(*args, **kw)
@@ -109,9 +117,17 @@ class _Run:
             return self.checks
         self.sp = sp
         self.encoder = Encoder(sp.variables)
+        loops, odes, notes = sites(sp.program)
+        # the most specific question first: a state where an ODE starts, reached from Pre
+        # through its controller, is also a witness of Pre, of the loop head (when nothing
+        # comes before the loop) and of a controller run that passes
+        self.started = {}
+        for site in odes:
+            w = self.query(site.prefix).solve(site.ode.domain)
+            if w is not None:
+                self.started[site.number] = w
         if not self.precondition():
             return self.checks
-        loops, odes, notes = sites(sp.program)
         invariants = loop_invariants(self.session)
         reached = {}
         for site in loops:
@@ -134,8 +150,8 @@ class _Run:
     # (a)
     def precondition(self) -> bool:
         pre = self.sp.pre
-        q = Query(self.encoder, pre, ())
-        w = q.solve()
+        q = self.query(())
+        w = next(iter(self.started.values()), None) or q.solve()
         if w is not None:
             self.add("precondition", "witness", short(pre),
                      "an exact rational state satisfies it (proposed by z3, checked exactly)",
@@ -150,8 +166,9 @@ class _Run:
 
     # (b) the loop's head
     def loop_head(self, site: LoopSite, invariants: list[Formula]):
-        q = Query(self.encoder, self.sp.pre, site.prefix)
-        w = q.solve()
+        q = self.query(site.prefix)
+        first = self.started.get(self._ode_number(site))
+        w = (first[0], first[0]) if first is not None and not site.prefix else q.solve()
         where = f"loop {site.number}"
         if w is None:
             if kernel_proves(Imply(self.sp.pre, _boxed(site.prefix, FalseF())), self.timeout):
@@ -180,12 +197,15 @@ class _Run:
                      "the loop re-run exactly)", shown_state(w[1]))
         return w
 
+    def _ode_number(self, site: LoopSite):
+        return getattr(site, "ode_number", None)
+
     # (b) the domains
     def domain(self, site: ODESite) -> None:
         dom = site.ode.domain
         where = f"ODE {site.number} domain {short(dom)}"
-        q = Query(self.encoder, self.sp.pre, site.prefix)
-        w = q.solve(dom)
+        q = self.query(site.prefix)
+        w = self.started.get(site.number)
         if w is not None:
             self.add("domain", "witness", where,
                      "holds at a reachable state where the ODE starts (exact initial state, the "
@@ -207,8 +227,8 @@ class _Run:
         if not site.controller:
             self.add("controller", "not applicable", where, "the body has no discrete part")
             return True
-        q = Query(self.encoder, self.sp.pre, site.prefix + site.controller)
-        w = q.solve()
+        q = self.query(site.prefix + site.controller)
+        w = self.started.get(self._ode_number(site)) or q.solve()
         if w is not None:
             self.add("controller", "witness", where,
                      "a run of the controller passes every test at a reachable state (the "
@@ -246,7 +266,7 @@ class _Run:
                      "the domain constrains only the clock and the environment (variables "
                      "driven by x := * choices), whose own choices may stop it")
             return
-        q = Query(self.encoder, self.sp.pre, site.prefix + site.controller)
+        q = self.query(site.prefix + site.controller)
         hits: list[Check] = []
         # a controlled atom false right after the controller, the environment's true: the
         # ODE has no run at all (not even one of length zero)
@@ -259,7 +279,7 @@ class _Run:
                               f"re-run exactly) with {t} < {pretty(T)} and the environment's "
                               f"atoms true where the ODE has no run at all",
                               shown_state(w[1])))
-        rng = np.random.default_rng(22)
+        rng = random.Random(22)
         for atom in plant:
             if len(hits) >= 3:
                 break
@@ -323,11 +343,11 @@ class _Run:
     def _random_box(self, rng):
         """Random boxes around random points for a few initial variables (seeded)."""
         names = self.encoder.names
-        picks = rng.choice(len(names), size=min(3, len(names)), replace=False)
+        picks = rng.sample(range(len(names)), min(3, len(names)))
         out = []
         from fractions import Fraction
         for i in picks:
-            c = Fraction(float(rng.uniform(-10, 10))).limit_denominator(100)
+            c = Fraction(rng.randint(-1000, 1000), 100)
             v = self.encoder.initial[names[i]]
             out += [v >= fraction_to_z3(c - 1), v <= fraction_to_z3(c + 1)]
         return z3.And(*out)

@@ -18,14 +18,54 @@ guessing.
 from __future__ import annotations
 
 from dl.syntax import (
-    And, Assign, AssignAny, Choice, Cmp, Compose, Formula, Loop, Number, ODE, Program, Test,
-    Var,
+    And, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Forall, Formula, Imply, Loop,
+    Number, ODE, Program, Test, TRUE, Var,
 )
-from dl.semantics import free_vars
+from dl.semantics import all_vars, free_vars
+from dl.sim.evaluate import Unsupported, check_quantifier_free
+
+
+class Split:
+    __slots__ = ("pre", "program", "post", "variables")
+
+    def __init__(self, pre: Formula, program: Program, post: Formula, variables) -> None:
+        self.pre, self.program, self.post, self.variables = pre, program, post, tuple(variables)
+
+
+def split_problem(f: Formula) -> Split:
+    """``Pre -> [alpha] Post`` as its parts, read as the simulator reads it
+    (:func:`dl.sim.simulate.split_problem`, without importing numpy): ``Pre1 -> Pre2 -> ...``
+    and ``[a][b]`` are joined, a leading ``\\forall`` is read as its body (a witness for
+    the free variable is one for the universal statement's instance)."""
+    pres: list[Formula] = []
+    while True:
+        if isinstance(f, Forall):
+            f = f.body
+        elif isinstance(f, Imply) and not isinstance(f.left, (Box, Diamond)):
+            pres.append(f.left)
+            f = f.right
+        else:
+            break
+    progs: list[Program] = []
+    while isinstance(f, Box):
+        progs.append(f.program)
+        f = f.body
+    if isinstance(f, Diamond):
+        raise Unsupported("a diamond modality <a>P")
+    pre = TRUE
+    for p in reversed(pres):
+        pre = p if pre is TRUE else And(p, pre)
+    program: Program = progs[0] if progs else Test(TRUE)
+    for p in progs[1:]:
+        program = Compose(program, p)
+    check_quantifier_free(pre)
+    names = sorted(n for n in all_vars(pre) | all_vars(program) | all_vars(f)
+                   if not n.endswith("'"))
+    return Split(pre, program, f, names)
 
 
 class LoopSite:
-    __slots__ = ("loop", "prefix", "controller", "ode", "number")
+    __slots__ = ("loop", "prefix", "controller", "ode", "number", "ode_number")
 
     def __init__(self, loop: Loop, prefix: tuple[Program, ...], controller: tuple[Program, ...],
                  ode: ODE | None, number: int) -> None:
@@ -34,6 +74,7 @@ class LoopSite:
         self.controller = controller    # the body's leading discrete steps
         self.ode = ode                  # the ODE right after them, if any
         self.number = number            # 1, 2, ... in program order
+        self.ode_number = None          # the number of its ODE's site, if it has one
 
 
 class ODESite:
@@ -89,6 +130,7 @@ def sites(program: Program) -> tuple[list[LoopSite], list[ODESite], list[str]]:
             loops.append(site)
             if ode is not None:
                 odes.append(ODESite(ode, tuple(prefix) + ctrl, site, len(odes) + 1))
+                site.ode_number = len(odes)
             if any(not is_discrete(b) for b in body[n + (ode is not None):]):
                 notes.append(f"loop {site.number}: only the first ODE of its body is checked")
         else:
@@ -124,4 +166,4 @@ def clock(ode: ODE) -> tuple[str, Formula, list[Formula]] | None:
     return None
 
 
-__all__ = ["LoopSite", "ODESite", "sites", "is_discrete", "flatten", "conjuncts", "clock"]
+__all__ = ["Split", "split_problem", "LoopSite", "ODESite", "sites", "is_discrete", "flatten", "conjuncts", "clock"]

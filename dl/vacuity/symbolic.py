@@ -143,40 +143,55 @@ def _any_vars(plans) -> list:
 
 
 class Query:
-    """One question ``Pre ∧ steps ∧ goal`` to z3, under a resource limit."""
+    """Questions ``Pre ∧ steps ∧ goal`` to z3 about one sequence of steps: ``Pre`` and the
+    steps are translated once, each goal is asked in its own scope, each check under the
+    resource limit."""
 
     def __init__(self, encoder: Encoder, pre: Formula, progs, rlimit: int = RLIMIT):
         self.encoder = encoder
         self.pre = pre
-        self.env, self.cons, self.plans = encoder.steps(progs, dict(encoder.initial))
-        self.rlimit = rlimit
         self.answer = "unknown"
-
-    def solve(self, goal: Formula | None = None, extra=None, finals: list[Term] = ()):
-        """A witness ``(initial state, final state)`` of ``Pre ∧ steps ∧ goal(final)`` that
-        survives the exact re-run, or None (``self.answer`` says what z3 said)."""
-        s = z3.Solver()
-        s.set("rlimit", self.rlimit)
+        self.solver = None
         try:
-            s.add(to_z3(self.pre, self.encoder.initial))
-            s.add(self.cons)
-            if goal is not None:
-                s.add(to_z3(goal, self.env))
-            if extra is not None:
-                s.add(extra)
+            self.env, cons, self.plans = encoder.steps(progs, dict(encoder.initial))
+            base = [to_z3(pre, encoder.initial), cons]
         except (Unsupported, KeyError) as exc:
             self.answer = f"cannot encode: {exc}"
+            return
+        # a fresh solver per question: pushing a scope turns z3 to its incremental core,
+        # which is far slower on nonlinear goals than a fresh solver's nlsat
+        self.base = base
+        self.rlimit = rlimit
+        self.solver = True
+        self.keys = [encoder.initial[n] for n in encoder.names] + _any_vars(self.plans)
+
+    def solve(self, goal: Formula | None = None, extra=None):
+        """A witness ``(initial state, final state)`` of ``Pre ∧ steps ∧ goal(final)`` that
+        survives the exact re-run, or None (``self.answer`` says what z3 said)."""
+        if self.solver is None:
             return None
-        r = s.check()
-        self.answer = str(r)
-        if r != z3.sat:
-            return None
-        return self._exact(s, goal)
+        s = z3.Solver()
+        s.set("rlimit", self.rlimit)
+        s.add(*self.base)
+        if True:
+            try:
+                if goal is not None:
+                    s.add(to_z3(goal, self.env))
+                if extra is not None:
+                    s.add(extra)
+            except (Unsupported, KeyError) as exc:
+                self.answer = f"cannot encode: {exc}"
+                return None
+            r = s.check()
+            self.answer = str(r)
+            if r != z3.sat:
+                return None
+            return self._exact(s, goal)
 
     def _exact(self, s, goal):
-        keys = [self.encoder.initial[n] for n in self.encoder.names] + _any_vars(self.plans)
-        # pin irrational values to nearby rationals, one at a time (z3 decides if it fits)
-        # (the values read before stay pinned too, so a new model cannot move them)
+        keys = self.keys
+        # pin irrational values to nearby rationals, one at a time (z3 decides if it fits);
+        # the values read before stay pinned too, so a new model cannot move them
         model = s.model()
         for i, k in enumerate(keys):
             if _value(model, k) is not None:
