@@ -79,6 +79,10 @@ def test_kernel_parser_oracle_and_tactics_never_import_the_pipeline():
     ("dl.verify", ("dl.gate", "dl.report", "dl.export", "dl.cli")),
     ("dl.report.text", ("dl.verify", "dl.gate", "dl.cli")),
     ("dl.gate", ("dl.cli",)),
+    # the vacuity checks run after the proof and only read it: they may use the kernel, the
+    # tactics and the simulator, never the pipeline that calls them or the reports
+    ("dl.vacuity", ("dl.pipeline", "dl.verify", "dl.gate", "dl.report", "dl.cli",
+                    "dl.sim.command", "dl.sim.simulate")),
 ])
 def test_each_pipeline_step_imports_only_steps_before_it(layer, above):
     assert _violations((layer,), above) == []

@@ -84,8 +84,11 @@ def run(args) -> int:
                   file=sys.stderr)
             return 2
     from dl import vacuity
-    vacuity.settings.effort = getattr(args, "vacuity", "quick")
-    result = verify_file(model, args.entry, module, timeout=getattr(args, "timeout", 10.0))
+    saved, vacuity.settings.effort = vacuity.settings.effort, getattr(args, "vacuity", "quick")
+    try:
+        result = verify_file(model, args.entry, module, timeout=getattr(args, "timeout", 10.0))
+    finally:
+        vacuity.settings.effort = saved
     if result.error:
         print(result.error, file=sys.stderr)
         return 2
