@@ -84,8 +84,11 @@ def test_json_shape(tmp_path):
     assert data["plan"]["shard"] == [1, 1] and data["plan"]["entries"] == 2
     assert data["schema_version"] == 1
     for i, e in enumerate(data["entries"]):
-        assert set(e) == {"index", "name", "status", "seconds", "message", "method",
-                          "input_error", "problem", "problem_sha256", "obligations"}
+        # "vacuity" (an optional property) only for a proved entry: the checks ran on it
+        assert set(e) - {"vacuity"} == {"index", "name", "status", "seconds", "message",
+                                        "method", "input_error", "problem", "problem_sha256",
+                                        "obligations"}
+        assert ("vacuity" in e) == (e["status"] == "proved")
         assert e["index"] == i
         assert e["status"] in {"proved", "open", "refuted", "error"}
         for o in e["obligations"]:

@@ -381,7 +381,7 @@ ENTRY = 'ArchiveEntry "X"\nProgramVariables Real x, v; End.\nProblem\n  {}\nEnd.
     ("x # 0", "4:5", "unknown token '#'"),
     ("[x := 1 v := 2;]x > 0", "4:11", "expected ';' after the assignment, found 'v'"),
     ("x > 0 <-> x > 1 <-> x > 2", "4:19", "'<->' is not associative: add parentheses"),
-    ("[{x:=1;}* @variant(x > 0)]x > 0", "4:14", "unknown annotation: expected @invariant(...), found 'variant'"),
+    ("[{x:=1;}* @variant(x > 0)]x > 0", "4:14", "unknown annotation: expected @invariant(...) or @saturation(...), found 'variant'"),
     ("[{x'=1 & x' > 0}]true", "4:10", "a prime (x') in the evolution domain is not supported"),
     ("[x := 1;] > 0", "4:13", "expected a term, found '>'"),
     ("x > 0 -> [x := 1;]", "5:1", "expected a term, found 'End'"),
