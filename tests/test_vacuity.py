@@ -327,3 +327,14 @@ def test_zero_length_intervals_are_found_in_a_trace():
                         {"kind": "ode", "duration": 0.0}, {"kind": "ode", "duration": 0.25},
                         {"kind": "ode", "duration": 1e-12}])
     assert zero_length_times(tr) == [0.5, 0.75]
+
+
+def test_the_chain_is_not_vacuous(tmp_path, report_validator):
+    from dl.cli import main
+    out = tmp_path / "chain.json"
+    assert main(["chain", "1", "--json", str(out), "--quiet", "--no-cache"]) == 0
+    [e] = report_validator(json.loads(out.read_text()))["entries"]
+    v = e["vacuity"]
+    assert v["vacuous"] is False and v["time_lock"] is False
+    assert {c["check"] for c in v["checks"] if c["status"] == "witness"} >= \
+        {"precondition", "loop-head", "domain", "controller"}

@@ -71,6 +71,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-cache", action="store_true", help="do not read or write the proof cache")
     p.add_argument("--quiet", "-q", action="store_true",
                    help="print only one line per entry and the summary")
+    p.add_argument("--vacuity", choices=("off", "quick", "full"), default="quick",
+                   help="the vacuity checks after the proof, as dl verify --vacuity (a vacuous "
+                        "proof exits 1; a time-lock is a warning)")
     p.add_argument("--progress", action="store_true",
                    help="print each obligation to stderr as it is sent to z3")
 
@@ -144,6 +147,8 @@ def run(args: argparse.Namespace) -> int:
         with paused_gc():
             result = verify_entry(entry, prove, "proof dl/chain/proof.py", args.timeout,
                                   progress, index=0)     # the generated file's one entry
+        from dl import vacuity
+        result.vacuity = vacuity.check_entry(entry, result, args.vacuity)   # issue 22
     finally:
         z3bridge.configure(*saved)
     results = [FileResult(shown, [result])]
@@ -172,6 +177,9 @@ def run(args: argparse.Namespace) -> int:
         print(summary(results))
     if result.input_error:
         return EXIT_USAGE
+    from dl.vacuity.record import gate_failures
+    if result.status == "proved" and gate_failures(result.vacuity):
+        return EXIT_NOT_PROVED
     return EXIT_PROVED if result.status == "proved" else EXIT_NOT_PROVED
 
 
