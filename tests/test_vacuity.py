@@ -282,10 +282,31 @@ def test_kernel_proves_decides_like_the_verdict_step():
     assert not kernel_proves(parse_formula("!(x > 0)"), 10.0)
 
 
+def test_non_blocking_reports_a_certified_time_lock_without_asking_a_prover():
+    r = checks_of(PLANTED / "equation_domain.kyx", effort="full")
+    [c] = [c for c in r.checks if c.kind == "non-blocking"]
+    assert c.status == "time-lock" and c.detail.startswith("time-lock found (certified): y = 0")
+    assert len(r.time_locks) == 1
+
+
+def test_a_check_that_breaks_down_never_takes_the_run_with_it(monkeypatch):
+    from dl.vacuity import checks
+    from dl.verify import verify_file
+
+    def broken(*args, **kw):
+        raise RecursionError("deep")
+    monkeypatch.setattr(checks, "run_checks", broken)
+    monkeypatch.setattr(vacuity.settings, "effort", "quick")
+    [e] = verify_file(ROOT / "models" / "simple1.kyx").entries
+    assert e.status == "proved"
+    [c] = e.vacuity.checks
+    assert c.status == "not shown" and "stopped" in c.detail and not e.vacuity.vacuous
+
+
 def test_the_non_blocking_check_is_guarded():
     """--vacuity full asks dl.vacuity.nonblocking when it is there; when it is not, the check
     says so and proves nothing."""
-    r = checks_of(PLANTED / "braking_car.kyx", effort="full")
+    r = checks_of(ROOT / "models" / "simple1.kyx", effort="full")
     [c] = [c for c in r.checks if c.kind == "non-blocking"]
     try:
         import dl.vacuity.nonblocking  # noqa: F401

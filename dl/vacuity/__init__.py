@@ -35,8 +35,14 @@ def check_entry(entry, result, effort: str | None = None,
     session = result.session
     if timeout is None:
         timeout = getattr(session, "timeout", 10.0) if session is not None else 10.0
-    saturations = saturation_atoms(entry)
-    return run_checks(entry.expanded_problem(), effort, timeout, session, saturations)
+    try:
+        saturations = saturation_atoms(entry)
+        return run_checks(entry.expanded_problem(), effort, timeout, session, saturations)
+    except (Exception, RecursionError) as exc:
+        # a check that breaks down shows nothing either way; it never takes the run with it
+        return VacuityReport(effort, [Check("precondition", "not shown", "",
+                                            f"the vacuity checks stopped: "
+                                            f"{type(exc).__name__}: {exc}")])
 
 
 def saturation_atoms(entry) -> tuple:

@@ -354,6 +354,12 @@ class _Run:
 
     # (e)
     def non_blocking(self) -> None:
+        locked = [c for c in self.checks if c.kind == "time-lock" and c.status == "time-lock"]
+        if locked:
+            # non-blocking is false: no prover is asked (issue 22: "time-lock found (certified)")
+            self.add("non-blocking", "time-lock", "",
+                     f"time-lock found (certified): {locked[0].subject}")
+            return
         try:
             from dl.vacuity.nonblocking import nonblocking
         except ImportError:

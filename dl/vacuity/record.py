@@ -107,7 +107,7 @@ class VacuityReport:
 
     @property
     def time_locks(self) -> list[Check]:
-        return [c for c in self.checks if c.status == "time-lock"]
+        return [c for c in self.checks if c.status == "time-lock" and c.kind == "time-lock"]
 
     def note(self) -> str:
         """What the verdict line says in brackets, or "" for nothing to say."""
