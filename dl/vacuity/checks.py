@@ -34,7 +34,7 @@ import z3
 from dl.kernel import Provable, Sequent
 from dl.kernel.ode import lie_derivative
 from dl.printer import pretty
-from dl.semantics import free_vars
+from dl.semantics import all_vars, free_vars
 from dl.sim.evaluate import Unsupported, fraction_to_z3
 from dl.syntax import (
     And, Box, Cmp, Compose, FalseF, Formula, Imply, Minus, Not, Number, ODE, Program, Var,
@@ -189,8 +189,19 @@ class _Run:
                          "re-run exactly) satisfies the proof's invariant",
                          shown_state(w[1], sorted(free_vars(j))))
             else:
-                self.add("loop-head", "not shown", f"{where}, invariant {short(j)}",
-                         "the reached state does not satisfy it exactly")
+                # the proof's invariant of an inner loop (the kernel's steps do not say which
+                # loop): an exact witness of it alone, not shown reachable
+                names = sorted(n for n in all_vars(j) if not n.endswith("'"))
+                q2 = Query(Encoder(names), j, ())
+                w2 = q2.solve()
+                if w2 is not None:
+                    self.add("loop-head", "witness", f"invariant {short(j)}",
+                             "an exact rational state satisfies it (not shown reachable: the "
+                             "invariant of an inner loop, or holding later)",
+                             shown_state(w2[0], sorted(free_vars(j))))
+                else:
+                    self.add("loop-head", "not shown", f"invariant {short(j)}",
+                             f"no exact witness found (z3: {q2.answer})")
         if not invariants:
             self.add("loop-head", "witness", where,
                      "a reachable state at the loop's head (exact initial state, steps before "

@@ -132,7 +132,9 @@ def sites(program: Program) -> tuple[list[LoopSite], list[ODESite], list[str]]:
                 odes.append(ODESite(ode, tuple(prefix) + ctrl, site, len(odes) + 1))
                 site.ode_number = len(odes)
             if any(not is_discrete(b) for b in body[n + (ode is not None):]):
-                notes.append(f"loop {site.number}: only the first ODE of its body is checked")
+                notes.append(f"loop {site.number}: the part of its body after the controller "
+                             f"and {'its ODE' if ode is not None else 'before a loop or ODE'} "
+                             f"is not checked")
         else:
             notes.append(f"a {type(item).__name__} holding a loop or an ODE is not checked")
         reachable = False
