@@ -89,6 +89,34 @@ def test_time_locked_follower_is_certified_at_fvy_equal_V():
     assert eval_formula(pre, {**init, "t": s["t"]})
 
 
+def test_time_lock_reached_only_after_an_ode_segment_is_certified():
+    """The follower starts at rest: fvy = V is reached only by evolving.  The search follows an
+    exact run (the leader standing, the ODE until fvy = V) and certifies the lock there."""
+    r = checks_of(PLANTED / "complete2d_accel_timelock_from_rest.kyx")
+    [c] = r.time_locks
+    assert c.subject.startswith("fvy <= V blocks at fvy = V")
+    assert "after 1 decision(s) and ODE segment(s) re-run exactly" in c.detail
+    s = exact(c.witness)
+    assert s["fvy"] == s["V"] and s["fay"] > 0 and s["t"] < s["T"]
+
+
+def test_polynomial_flow_and_crossings():
+    from dl.vacuity import deeper
+    ode = parse_formula("[{x' = v, v' = a, t' = 1}]true").program
+    flow = deeper.polynomial_flow(ode, {"x": Fraction(0), "v": Fraction(1), "a": Fraction(-2),
+                                        "t": Fraction(0)})
+    assert flow is not None
+    # x(τ) = τ - τ², v(τ) = 1 - 2τ
+    assert deeper._coefficients(flow["x"]) == [0, 1, -1]
+    assert deeper.first_crossing([Fraction(1), Fraction(-2)]) == Fraction(1, 2)
+    assert deeper.first_crossing([Fraction(0), Fraction(1), Fraction(-1)]) == 1
+    assert deeper.first_crossing([Fraction(2), Fraction(0), Fraction(-1)]) == "unknown"  # √2
+    assert deeper.first_crossing([Fraction(1), Fraction(-2), Fraction(1)]) is None       # touch
+    # not polynomial: x' = x
+    assert deeper.polynomial_flow(parse_formula("[{x' = x}]true").program,
+                                  {"x": Fraction(1)}) is None
+
+
 def test_the_real_model_with_the_hold_rule_has_no_time_lock():
     r = checks_of(ROOT / "models" / "complete2d_accel.kyx")
     assert not r.vacuous and not r.time_locks

@@ -37,7 +37,7 @@ from dl.printer import pretty
 from dl.semantics import all_vars, free_vars
 from dl.sim.evaluate import Unsupported, fraction_to_z3
 from dl.syntax import (
-    And, Box, Cmp, Compose, FalseF, Formula, Imply, Minus, Not, Number, ODE, Program, Var,
+    TRUE, And, Box, Cmp, Compose, FalseF, Formula, Imply, Minus, Not, Number, ODE, Program, Var,
 )
 from dl.vacuity.record import Check, VacuityReport
 from dl.vacuity.structure import LoopSite, ODESite, clock, sites, split_problem
@@ -45,6 +45,8 @@ from dl.vacuity.symbolic import Encoder, Query, shown_state
 
 SHORT = 90                 # a subject longer than this is shortened in the report
 RANDOM_TRIES = {"quick": 2, "full": 6}    # random-box time-lock queries per atom
+from dl.vacuity.deeper import DECISIONS  # noqa: E402  (decisions followed past the first)
+STARTS = {"quick": 1, "full": 4}          # starting proposals of the runs followed deeper
 
 
 def short(f) -> str:
@@ -269,6 +271,7 @@ class _Run:
         env_vars = environment(site, t)
         plant = [a for a in others if not _is_environment(a, ode, env_vars)]
         env = [a for a in others if _is_environment(a, ode, env_vars)]
+        self.clock_others = others
         if not others:
             self.add("time-lock", "not applicable", where, "the domain has only the clock bound")
             return
@@ -296,23 +299,96 @@ class _Run:
                 break
             if not (isinstance(atom, Cmp) and atom.op in ("<=", ">=", "=")):
                 continue
-            rest = [_strict(a) for a in others if a is not atom]
+            rest = [_stays(a, ode) for a in others if a is not atom]
             if any(r is None for r in rest):
                 continue            # another atom cannot be made strict: no certificate
             hit = self._blocking(q, ode, before, atom, rest, rng)
+            if hit is not None:
+                hits.append(hit)
+        if not hits:
+            hit = self._deeper(site, q, t, T, before, plant, others, env_vars)
             if hit is not None:
                 hits.append(hit)
         if hits:
             self.checks += hits
             return
         self.add("time-lock", "none found", where,
-                 f"searched the first decision for a state with {t} < {pretty(T)} where a "
-                 f"controlled atom of the domain is at its boundary and leaves it, every other "
-                 f"atom strictly inside ({len(plant)} atom(s), adversarial and random z3 "
-                 f"proposals, re-run exactly); evidence, not a proof")
+                 f"searched the first decision, and an exact run of up to "
+                 f"{DECISIONS.get(self.effort, 3)} more (the environment standing, each ODE "
+                 f"until a controlled atom's boundary), for a state with {t} < {pretty(T)} "
+                 f"where a controlled atom of the domain is at its boundary and leaves it, "
+                 f"every other atom strictly inside or flowing in ({len(plant)} atom(s), adversarial and "
+                 f"random z3 proposals, re-run exactly); evidence, not a proof")
 
-    def _blocking(self, q: Query, ode: ODE, before: Formula, atom: Cmp, rest, rng
-                  ) -> Check | None:
+    def _deeper(self, site, q, t, T, before, plant, others, env_vars) -> Check | None:
+        """The search past the first decision (:mod:`dl.vacuity.deeper`)."""
+        from dl.vacuity import deeper
+        ode = site.ode
+        go_on = conj_of(deeper.standing(ode, env_vars) + [ode.domain])
+        rest_of = {id(a): [_stays(b, ode) for b in others if b is not a] for a in plant}
+        # push: prefer controller runs that drive a controlled atom towards its boundary
+        pushes = []
+        for a in plant:
+            g = deeper.slack(a) if isinstance(a, Cmp) else None
+            if g is not None:
+                try:
+                    pushes.append((a, And(go_on, Cmp("<", lie_derivative(g, ode), Number(0)))))
+                except Exception:
+                    pass
+        # one run per atom pushed (the same push at every decision), from a z3 proposal, then
+        # (full) from random boxes around random points
+        rng = random.Random(2222)
+        for start in range(STARTS.get(self.effort, 1)):
+            extra = None if start == 0 else self._random_box(rng)
+            for atom, push in pushes:
+                w = q.solve(push, extra)
+                if w is None:
+                    continue
+                # quick: at each decision ask only about the atom pushed; full: about every one
+                asked = plant if self.effort == "full" else [atom]
+                hit = self._follow(site, w, t, T, before, asked, rest_of, go_on, push)
+                if hit is not None:
+                    return hit
+        return None
+
+    def _follow(self, site, w, t, T, before, plant, rest_of, go_on, push) -> Check | None:
+        from dl.vacuity import deeper
+        ode = site.ode
+        init, state = w
+        key = ("controller from a given state", site.number)
+        if key not in self.queries:
+            self.queries[key] = Query(self.encoder, TRUE, site.controller)
+        qn = self.queries[key]
+        for n in range(1, DECISIONS.get(self.effort, 3) + 1):
+            state = deeper.flow_until_boundary(ode, state, t, T, plant)
+            if state is None:
+                return None
+            qn.fixed = z3.And(*[self.encoder.initial[v] == fraction_to_z3(state[v])
+                                for v in self.encoder.names if v in state])
+            after = (f"after {n} decision(s) and ODE segment(s) re-run exactly from the exact "
+                     f"initial state {_short_state(init)}")
+            for atom in plant:
+                if not (isinstance(atom, Cmp) and atom.op in ("<=", ">=", "=")):
+                    continue
+                # the other atoms are judged on the exact solution from the proposed state
+                # (they hold on a positive interval), so an environment standing on its own
+                # boundary (lv = 0 with la = 0) does not hide the plant's time-lock
+                others_here = [b for b in self.clock_others if b is not atom]
+                hit = self._blocking(qn, ode, before, atom, [], None, after,
+                                     lambda st, o=others_here: deeper.holds_for_a_while(
+                                         ode, st, o))
+                if hit is not None:
+                    return hit
+            if n == DECISIONS.get(self.effort, 3):
+                break                       # no decision is followed after the last one
+            w = qn.solve(push, qn.fixed) or qn.solve(go_on, qn.fixed)
+            if w is None:
+                return None
+            state = w[1]
+        return None
+
+    def _blocking(self, q: Query, ode: ODE, before: Formula, atom: Cmp, rest, rng,
+                  after: str = "", check_state=None) -> Check | None:
         a, b = atom.left, atom.right
         # ``a <= b`` leaves immediately at a = b when (a - b)' > 0, ``a >= b`` when it is < 0,
         # ``a = b`` when it is not 0 (with (a - b)' = 0 the first-order argument says nothing)
@@ -323,16 +399,18 @@ class _Run:
         rel = {"<=": ">", ">=": "<", "=": "!="}[atom.op]
         leave = Cmp(rel, dg, Number(0))
         goal = conj_of([before, Cmp("=", a, b), leave] + rest)
-        w = q.solve(goal)
+        w = q.solve(goal, getattr(q, "fixed", None))
         tries = 0
-        while w is None and tries < RANDOM_TRIES.get(self.effort, 2) and \
-                q.answer in ("sat", "unknown"):
+        while w is None and rng is not None and tries < RANDOM_TRIES.get(self.effort, 2) \
+                and q.answer in ("sat", "unknown"):
             tries += 1
             w = q.solve(goal, extra=self._random_box(rng))
         if w is None:
             return None
         from dl.arith.exact import eval_term
         state = w[1]
+        if check_state is not None and not check_state(state):
+            return None
         value = eval_term(dg, state)
         try:
             db = eval_term(lie_derivative(b, ode), state)
@@ -343,12 +421,16 @@ class _Run:
         rel = {">": "> 0", "<": "< 0", "!=": "≠ 0"}[rel]
         subject = f"{pretty(atom)} blocks at {pretty(a)} = {pretty(b)} with {how} {rel}"
         marked = any(_same_atom(atom, s) for s in self.saturations)
+        where = after or "exact initial state, controller re-run exactly"
+        others_ok = ("every other domain atom holding on a positive interval of the exact "
+                     "polynomial solution from there") if check_state is not None else \
+            "every other domain atom strictly inside or flowing in"
         return Check("time-lock", "time-lock", subject,
-                     f"certified: a reachable state right after the controller (exact initial "
-                     f"state, controller re-run exactly) with {pretty(before)}, "
+                     f"certified: a reachable state right after the controller ({where}) with "
+                     f"{pretty(before)}, "
                      f"{pretty(a)} = {eval_term(b, state)} on the atom's boundary, its Lie "
-                     f"derivative pointing out (evaluated exactly) and every other domain atom "
-                     f"strictly inside" + ("; marked @saturation" if marked else ""),
+                     f"derivative pointing out (evaluated exactly) and {others_ok}"
+                     + ("; marked @saturation" if marked else ""),
                      shown_state(state), marked)
 
     def _random_box(self, rng):
@@ -390,11 +472,33 @@ class _Run:
             self.add("non-blocking", "not shown", "", why)
 
 
+def _short_state(state, limit: int = 12) -> str:
+    items = sorted(state.items())
+    text = ", ".join(f"{k}={v}" for k, v in items[:limit])
+    return text + (", …" if len(items) > limit else "")
+
+
 def conj_of(fs) -> Formula:
     out = fs[-1]
     for f in reversed(fs[:-1]):
         out = And(f, out)
     return out
+
+
+def _stays(atom: Formula, ode: ODE) -> Formula | None:
+    """A condition under which ``atom`` holds for a positive time along ``ode``: strictly
+    inside, or (``a <= b``, ``a >= b``) on its boundary with the flow pointing strictly in.
+    None for an equation or a non-atom (no such condition is first order)."""
+    inside = _strict(atom)
+    if inside is None or atom.op not in ("<=", ">="):
+        return inside
+    from dl.vacuity.deeper import slack
+    try:
+        inward = Cmp(">", lie_derivative(slack(atom), ode), Number(0))
+    except Exception:
+        return inside
+    from dl.syntax import Or
+    return Or(inside, And(Cmp("=", atom.left, atom.right), inward))
 
 
 def _strict(atom: Formula) -> Formula | None:
