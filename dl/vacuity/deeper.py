@@ -202,12 +202,11 @@ def holds_for_a_while(ode: ODE, state: dict[str, Fraction], atoms) -> bool:
         first = next((c for c in cs if c != 0), Fraction(0))
         if atom.op == "=":
             ok = first == 0
-        elif atom.op == "!=":
-            ok = first != 0
-        elif atom.op in (">=", "<="):
-            ok = first >= 0
+        elif atom.op in ("!=", "<", ">"):
+            # a strict atom must hold at the state itself (then near it, by continuity)
+            ok = cs[0] != 0 if atom.op == "!=" else cs[0] > 0
         else:
-            ok = first > 0
+            ok = first >= 0
         if not ok:
             return False
     return True
