@@ -43,7 +43,10 @@ NOT_FOR_VERIFY = [
     "dl.report.explain", "dl.report.explain_command", "dl.report.outline", "dl.report.render",
     "dl.report.latex", "dl.report.document",
     "dl.tactics.bellerophon", "dl.tactics.script",
-    "dl.sim", "dl.chain.proof", "dl.chain.model", "dl.export", "dl.parse.writer",
+    # dl.sim.evaluate (the z3 translation of formulas) is read by the vacuity checks, which
+    # run after every proof; the simulator, the certifier and the enclosures are not
+    "dl.sim.simulate", "dl.sim.certify", "dl.sim.interval", "dl.sim.ode_enclosure",
+    "dl.sim.sampling", "dl.sim.plot", "dl.sim.command", "dl.vacuity.deeper", "dl.chain.proof", "dl.chain.model", "dl.export", "dl.parse.writer",
     "dl.arith.cache", "dl.arith.poly",
     "xml", "multiprocessing", "concurrent", "subprocess", "urllib.request", "email", "http",
     # the records are written by hand (dl/records.py), SHA-256 comes from dl/digest.py, json

@@ -45,8 +45,10 @@ from dl.vacuity.symbolic import Encoder, Query, shown_state
 
 SHORT = 90                 # a subject longer than this is shortened in the report
 RANDOM_TRIES = {"quick": 2, "full": 6}    # random-box time-lock queries per atom
-from dl.vacuity.deeper import DECISIONS  # noqa: E402  (decisions followed past the first)
 STARTS = {"quick": 1, "full": 4}          # starting proposals of the runs followed deeper
+# decisions followed past the first (dl.vacuity.deeper, imported only when a search goes on:
+# it needs the polynomial and interval arithmetic, which a first-order entry never does)
+DECISIONS = {"quick": 1, "full": 6}
 
 
 def short(f) -> str:

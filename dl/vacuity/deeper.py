@@ -35,7 +35,6 @@ from dl.vacuity.structure import conjuncts
 
 TAU = "_tau_"
 MAX_DEGREE = 6                           # of a polynomial solution followed here
-DECISIONS = {"quick": 1, "full": 6}      # decisions followed past the first one
 
 
 def polynomial_flow(ode: ODE, state: dict[str, Fraction]) -> dict[str, dict] | None:
@@ -256,5 +255,5 @@ def standing(ode: ODE, env_vars) -> list[Formula]:
     return [Cmp("=", rhs, Number(0)) for x, rhs in ode.equations if x in env_vars]
 
 
-__all__ = ["holds_for_a_while", "polynomial_flow", "first_crossing", "flow_until_boundary", "fixed", "standing",
-           "DECISIONS"]
+__all__ = ["holds_for_a_while", "polynomial_flow", "first_crossing", "flow_until_boundary",
+           "fixed", "standing"]
