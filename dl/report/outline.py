@@ -764,9 +764,11 @@ def _vacuity_section(v) -> Sec | None:
                                 "proves that its runs stop before the part named below: the "
                                 "proof says nothing about the system past it."], "hint"))
     elif v.time_locks:
+        marked = all(c.marked for c in v.time_locks)
         sec.blocks.append(Para([Strong("Time-lock. "), "A reachable state where time cannot go "
-                                "on: the proof says nothing about what the system does next "
-                                "(marked @saturation: intended)."], "hint"))
+                                "on: the proof says nothing about what the system does next"
+                                + (" (its atom is marked @saturation: intended)." if marked
+                                   else ".")], "hint"))
     sec.blocks.append(Para(["A witness is an exact rational state checked by the exact "
                             "evaluator (a theorem that the set is not empty); vacuous is a "
                             "kernel proof that it is empty; none found is a search that "

@@ -133,9 +133,10 @@ class _Run:
         if not self.precondition():
             return self.checks
         invariants = loop_invariants(self.session)
-        reached = {}
         for site in loops:
-            reached[site.number] = self.loop_head(site, invariants if len(loops) == 1 else [])
+            # the kernel's loop steps do not say which loop they are about: with one loop,
+            # they are about it
+            self.loop_head(site, invariants if len(loops) == 1 else [])
         stuck = {site.number for site in loops if not self.controller(site)}
         for site in odes:
             if site.loop is not None and site.loop.number in stuck:
