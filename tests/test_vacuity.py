@@ -387,3 +387,15 @@ def test_the_chain_is_not_vacuous(tmp_path, report_validator):
     assert v["vacuous"] is False and v["time_lock"] is False
     assert {c["check"] for c in v["checks"] if c["status"] == "witness"} >= \
         {"precondition", "loop-head", "domain", "controller"}
+
+
+def test_explain_shows_the_vacuity_section_with_its_witnesses(tmp_path, capsys):
+    from dl.cli import main
+    out = tmp_path / "e.txt"
+    assert main(["explain", str(PLANTED / "braking_car.kyx"), "-o", str(out)]) == 0
+    text = out.read_text()
+    assert "Vacuity: does the proof say something about the system's runs?" in text
+    assert "time-lock: time-lock (@saturation)" in text
+    assert "v >= 0 blocks at v = 0 with v' = -1 < 0" in text
+    assert "Witness: B=" in text
+    assert vacuity.settings.effort == "off"          # restored after the command
