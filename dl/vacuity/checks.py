@@ -341,10 +341,17 @@ class _Run:
         # one run per atom pushed (the same push at every decision), from a z3 proposal, then
         # (full) from random boxes around random points
         rng = random.Random(2222)
+        # the initial state of the domain's witness, fixed: a question about the controller's
+        # choices alone is far cheaper for z3 than one about the whole precondition
+        seen = self.started.get(site.ode_number)
+        known = None if seen is None else z3.And(*[
+            self.encoder.initial[v] == fraction_to_z3(seen[0][v])
+            for v in self.encoder.names if v in seen[0]])
         for start in range(STARTS.get(self.effort, 1)):
             extra = None if start == 0 else self._random_box(rng)
             for atom, push in pushes:
-                w = q.solve(push, extra)
+                w = q.solve(push, known) if start == 0 and known is not None else None
+                w = w or q.solve(push, extra)
                 if w is None:
                     continue
                 # quick: at each decision ask only about the atom pushed; full: about every one
