@@ -318,18 +318,16 @@ def cmd_verify(args) -> int:
 
     cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())
     from dl import vacuity
-    saved, vacuity.settings.effort = vacuity.settings.effort, args.vacuity
     try:
-        results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
-                           cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
-                           progress=progress, fallback=not args.no_fallback,
-                           falsify_dir=args.falsify, recheck=args.recheck,
-                           archives=archives)
+        with vacuity.chosen(args.vacuity):
+            results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
+                               cache_dir=cache_dir, dump_dir=args.dump_smt,
+                               on_entry=on_entry, progress=progress,
+                               fallback=not args.no_fallback, falsify_dir=args.falsify,
+                               recheck=args.recheck, archives=archives)
     except Exception as exc:  # e.g. a proof script that does not import: report, no traceback
         print(f"dl verify: {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    finally:
-        vacuity.settings.effort = saved
     if not to_stdout:
         for r in results:
             print(render_file(r, outline=not args.quiet))

@@ -246,6 +246,20 @@ def test_checks_are_off_by_default_in_the_library():
     assert e.vacuity is None and "vacuity" not in e.as_json()
 
 
+def test_a_worker_started_afresh_checks_with_the_commands_effort():
+    """The effort reaches a worker process that is not forked (``spawn``, a subprocess)."""
+    import os
+    import subprocess
+    import sys
+    with vacuity.chosen("full"):
+        out = subprocess.run([sys.executable, "-c", "import dl.vacuity as v; print(v.settings.effort)"],
+                             capture_output=True, text=True, cwd=ROOT,
+                             env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout.strip()
+        assert vacuity.settings.effort == "full"
+    assert out == "full"
+    assert vacuity.settings.effort == "off" and vacuity.ENVIRONMENT not in os.environ
+
+
 def test_checks_are_deterministic():
     a = checks_of(PLANTED / "complete2d_accel_timelock.kyx")
     b = checks_of(PLANTED / "complete2d_accel_timelock.kyx")

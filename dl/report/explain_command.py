@@ -84,11 +84,8 @@ def run(args) -> int:
                   file=sys.stderr)
             return 2
     from dl import vacuity
-    saved, vacuity.settings.effort = vacuity.settings.effort, getattr(args, "vacuity", "quick")
-    try:
+    with vacuity.chosen(getattr(args, "vacuity", "quick")):
         result = verify_file(model, args.entry, module, timeout=getattr(args, "timeout", 10.0))
-    finally:
-        vacuity.settings.effort = saved
     if result.error:
         print(result.error, file=sys.stderr)
         return 2

@@ -17,9 +17,36 @@ from __future__ import annotations
 from dl.vacuity.record import EFFORTS, Check, VacuityReport, gate_failures
 
 
+import os
+
+ENVIRONMENT = "DL_VACUITY"      # how the choice reaches a worker started afresh (not forked)
+
+
 class settings:
-    """What ``dl verify --vacuity`` chose; set before the run (forked workers inherit it)."""
-    effort = "off"
+    """What ``dl verify --vacuity`` chose; set before the run by :func:`chosen`, which also
+    puts it in the environment, so a worker process — forked, or started afresh — checks
+    with the same effort as the command that started it."""
+    effort = os.environ.get(ENVIRONMENT, "off")
+
+
+class chosen:
+    """``with chosen(effort): ...``: the checks' effort for the duration of a command."""
+
+    def __init__(self, effort: str) -> None:
+        self.effort = effort
+
+    def __enter__(self):
+        self.saved = (settings.effort, os.environ.get(ENVIRONMENT))
+        settings.effort = self.effort
+        os.environ[ENVIRONMENT] = self.effort
+        return self
+
+    def __exit__(self, *exc) -> None:
+        settings.effort, env = self.saved
+        if env is None:
+            os.environ.pop(ENVIRONMENT, None)
+        else:
+            os.environ[ENVIRONMENT] = env
 
 
 def check_entry(entry, result, effort: str | None = None,
@@ -54,5 +81,5 @@ def saturation_atoms(entry) -> tuple:
     return tuple(expand(f, entry.all_definitions()) for f in marked)
 
 
-__all__ = ["settings", "check_entry", "saturation_atoms", "Check", "VacuityReport",
+__all__ = ["settings", "chosen", "ENVIRONMENT", "check_entry", "saturation_atoms", "Check", "VacuityReport",
            "gate_failures", "EFFORTS"]
