@@ -110,8 +110,11 @@ class Sequent:
         return f"{', '.join(map(str, self.ante))}  ⊢  {', '.join(map(str, self.succ))}"
 
     def _repr_latex_(self) -> str:  # Jupyter display
-        from dl.report.latex import sequent_latex
+        from dl.notation import sequent_latex
         return sequent_latex(self)
+
+    def _repr_pretty_(self, p, cycle: bool) -> None:   # IPython's text/plain: readable text
+        p.text(str(self))
 
     def at(self, pos: int) -> Formula:
         if pos > 0 and pos <= len(self.succ):

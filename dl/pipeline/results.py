@@ -45,10 +45,6 @@ class EntryResult:
         self.problem = problem
         self.vacuity = vacuity
 
-    def _repr_html_(self) -> str:  # Jupyter display
-        from dl.report.explain import result_html
-        return result_html(self)
-
     @property
     def z3_seconds(self) -> float:
         return sum(o.seconds for o in self.obligations)
