@@ -339,6 +339,11 @@ def _import_before_forking(items, archives, falsify_dir) -> None:
         import dl.tactics.bellerophon  # noqa: F401
     if falsify_dir:
         import dl.sim.certify  # noqa: F401
+    from dl import vacuity
+    if vacuity.settings.effort != "off":        # the checks after each proof (issue 22)
+        import dl.vacuity.checks  # noqa: F401
+        import dl.vacuity.deeper  # noqa: F401
+        import dl.sim.ode_enclosure  # noqa: F401
 
 
 def _item_in_child(item: WorkItem, timeout, progress, fallback, falsify_dir, archive) -> dict:

@@ -155,7 +155,7 @@ class _Run:
     # (a)
     def precondition(self) -> bool:
         pre = self.sp.pre
-        q = self.query(())
+        q = _Lazy(lambda: self.query(()))           # asked only when no witness is at hand
         w = next(iter(self.started.values()), None) or q.solve()
         if w is not None:
             self.add("precondition", "witness", short(pre),
@@ -171,7 +171,7 @@ class _Run:
 
     # (b) the loop's head
     def loop_head(self, site: LoopSite, invariants: list[Formula]):
-        q = self.query(site.prefix)
+        q = _Lazy(lambda: self.query(site.prefix))
         first = self.started.get(self._ode_number(site))
         w = (first[0], first[0]) if first is not None and not site.prefix else q.solve()
         where = f"loop {site.number}"
@@ -220,7 +220,7 @@ class _Run:
     def domain(self, site: ODESite) -> None:
         dom = site.ode.domain
         where = f"ODE {site.number} domain {short(dom)}"
-        q = self.query(site.prefix)
+        q = _Lazy(lambda: self.query(site.prefix))
         w = self.started.get(site.number)
         if w is not None:
             self.add("domain", "witness", where,
@@ -243,7 +243,7 @@ class _Run:
         if not site.controller:
             self.add("controller", "not applicable", where, "the body has no discrete part")
             return True
-        q = self.query(site.prefix + site.controller)
+        q = _Lazy(lambda: self.query(site.prefix + site.controller))
         w = self.started.get(self._ode_number(site)) or q.solve()
         if w is not None:
             self.add("controller", "witness", where,
@@ -480,6 +480,25 @@ class _Run:
         else:
             why = getattr(nb, "detail", "") or "not shown"
             self.add("non-blocking", "not shown", "", why)
+
+
+class _Lazy:
+    """A query made only when it is asked (or its answer read)."""
+
+    def __init__(self, make) -> None:
+        self.make, self.made = make, None
+
+    def _query(self) -> Query:
+        if self.made is None:
+            self.made = self.make()
+        return self.made
+
+    def solve(self, *args):
+        return self._query().solve(*args)
+
+    @property
+    def answer(self) -> str:
+        return self._query().answer
 
 
 def _short_state(state, limit: int = 12) -> str:
