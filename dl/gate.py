@@ -340,7 +340,13 @@ def _import_before_forking(items, archives, falsify_dir) -> None:
     if falsify_dir:
         import dl.sim.certify  # noqa: F401
     from dl import vacuity
-    if vacuity.settings.effort != "off":        # the checks after each proof (issue 22)
+    from dl.semantics import is_first_order
+    # the vacuity checks after each proof (issue 22); their time-lock search only for a model
+    # with a program (a first-order file needs neither)
+    if vacuity.settings.effort != "off" and any(
+            archive is not None and any(not e.error and not is_first_order(e.problem)
+                                        for e in archive.entries)
+            for archive in archives.values()):
         import dl.vacuity.checks  # noqa: F401
         import dl.vacuity.deeper  # noqa: F401
         import dl.sim.ode_enclosure  # noqa: F401
