@@ -24,6 +24,7 @@ from dl.pipeline.isolate import describe_exception
 from dl.pipeline.results import EntryResult, FileResult  # noqa: F401
 from dl.pipeline.verdict import RECHECK, problem_text, verdict
 from dl.tactics.auto import auto
+from dl.tactics.budget import ENTRY_BUDGET, BudgetExhausted
 from dl.tactics.core import ProofSession, TacticFailed
 
 # where the bundled models are (kept for callers that used these names)
@@ -72,20 +73,37 @@ def _expand(entry: Entry, index: int, start: float):
                                  input_error=True, index=index)
 
 
+def _over_budget(entry: Entry, problem, session: ProofSession, start: float, method: str,
+                 index: int, exc: BudgetExhausted) -> EntryResult:
+    """An entry that spent its step budget (dl.tactics.budget): open, and it says so."""
+    where = ""
+    goals = session.goals()
+    if goals and session.label(goals[0]):
+        where = f" (at {session.label(goals[0])})"
+    return EntryResult(entry.name, "open", time.perf_counter() - start, f"{exc}{where}",
+                       session.obligations, method, session, index=index,
+                       problem=problem_text(problem))
+
+
 def verify_entry(entry: Entry, script: ProofScript | None = None, method: str = "auto",
                  timeout: float = z3bridge.DEFAULT_TIMEOUT, progress=None,
-                 index: int = -1) -> EntryResult:
-    """Prove one entry by ``script`` (or ``auto``) and return the verdict."""
+                 index: int = -1, budget=None) -> EntryResult:
+    """Prove one entry by ``script`` (or ``auto``) and return the verdict.  ``budget``: the
+    entry's StepBudget (default: a new one of ``--entry-budget`` steps, if that is set)."""
     start = time.perf_counter()
     problem, bad = _expand(entry, index, start)
     if bad is not None:
         return bad
-    session = ProofSession(problem, timeout=timeout, progress=progress)
+    if budget is None:
+        budget = ENTRY_BUDGET.new()
+    session = ProofSession(problem, timeout=timeout, progress=progress, budget=budget)
     try:
         if script is not None:
             script(session)
         else:
             auto(session)
+    except BudgetExhausted as exc:
+        return _over_budget(entry, problem, session, start, method, index, exc)
     except TacticFailed as exc:
         return EntryResult(entry.name, "error", time.perf_counter() - start,
                            f"the proof script stopped: {exc}", session.obligations, method,
@@ -117,7 +135,7 @@ def _first_col(filename: str, tt) -> int:
 
 def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool = True,
                              progress=None, filename: str = "<archive>",
-                             index: int = -1) -> EntryResult:
+                             index: int = -1, lemmas: tuple = ()) -> EntryResult:
     """Prove ``entry`` by replaying its first Tactic block (entries without one: ``auto``).
 
     If the tactic does not parse, uses a tactic we cannot run, fails, or leaves goals open,
@@ -136,12 +154,14 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
     if bad is not None:
         return bad
     title = f'tactic "{tt.name}"' if tt.name else "tactic"
-    session = ProofSession(problem, timeout=timeout, progress=progress)
+    budget = ENTRY_BUDGET.new()           # the tactic and a fallback to auto share it
+    session = ProofSession(problem, timeout=timeout, progress=progress, budget=budget)
     stopped = True
     try:
         ast = parse_tactic(tt.text, line=tt.line or 1, col=_first_col(filename, tt),
                            filename=filename)
-        left = run_tactic(session, session.goals()[0], ast, entry=entry, filename=filename)
+        left = run_tactic(session, session.goals()[0], ast, entry=entry, filename=filename,
+                          lemmas=lemmas)
         if session.proved:
             return verdict(entry.name, problem, session, time.perf_counter() - start,
                            f"Bellerophon {title}", index)
@@ -160,6 +180,8 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
         reason = f"{title} replay stopped at {exc}"
     except ParseError as exc:
         reason = f"{title} does not parse: {exc}"
+    except BudgetExhausted as exc:
+        return _over_budget(entry, problem, session, start, f"Bellerophon {title}", index, exc)
     elapsed = time.perf_counter() - start
     if not fallback:
         if stopped:
@@ -169,7 +191,7 @@ def verify_entry_with_tactic(entry, timeout: float | None = None, fallback: bool
         res = verdict(entry.name, problem, session, elapsed, f"Bellerophon {title}", index)
         res.message = f"{reason}; {res.message}" if res.message else reason
         return res
-    res = verify_entry(entry, None, "auto", timeout, progress, index)
+    res = verify_entry(entry, None, "auto", timeout, progress, index, budget=budget)
     res.seconds += elapsed
     res.method = f"auto ({title} could not be replayed)"
     if res.status == "proved":
@@ -290,7 +312,7 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
         if on_entry:
             on_entry(n, len(numbered), entry)
         results.append(_verify_one(entry, index, proof_module, timeout, progress, fallback,
-                                   shown))
+                                   shown, archive.entries))
         results[-1].vacuity = vacuity.check_entry(entry, results[-1])    # issue 22
         if falsify_dir and results[-1].status == "open":
             _try_to_falsify(entry, results[-1], Path(falsify_dir), index, shown)
@@ -298,7 +320,7 @@ def verify_file(path: Path | str, entry_names: list[str] | None = None,
 
 
 def _verify_one(entry: Entry, index: int, proof_module: ModuleType | None, timeout: float,
-                progress, fallback: bool, filename: str) -> EntryResult:
+                progress, fallback: bool, filename: str, lemmas: tuple = ()) -> EntryResult:
     """The plan for one entry: its proof script, else its own tactic, else ``auto``."""
     start = time.perf_counter()
     bad = _input_error(entry, index, start)
@@ -310,7 +332,7 @@ def _verify_one(entry: Entry, index: int, proof_module: ModuleType | None, timeo
         return verify_entry(entry, script, method, timeout, progress, index)
     if entry.tactics:
         return verify_entry_with_tactic(entry, timeout, fallback=fallback, progress=progress,
-                                        filename=filename, index=index)
+                                        filename=filename, index=index, lemmas=lemmas)
     return verify_entry(entry, None, _method_for(entry), timeout, progress, index)
 
 

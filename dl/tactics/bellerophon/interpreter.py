@@ -10,7 +10,7 @@ from dl.tactics.bellerophon.reader import parse_tactic
 from dl.tactics.bellerophon.subpositions import resolve_marked, run_at_subposition
 from dl.tactics.bellerophon.syntax import (
     Branch, Call, DoAll, Either, Nil, Optional, PosArg, Repeat, Seq, StrArg, UnsupportedTactic,
-    _Failed,
+    Using, _Failed,
 )
 from dl.tactics.bellerophon.tactics import _TACTICS, Tactics
 from dl.tactics.core import ProofSession, TacticFailed
@@ -33,11 +33,14 @@ def _canon_label(label: str) -> str:
 
 
 class Interpreter(Tactics):
-    def __init__(self, session: ProofSession, entry=None, filename: str = "<tactic>"):
+    def __init__(self, session: ProofSession, entry=None, filename: str = "<tactic>",
+                 lemmas: tuple = ()):
         self.s = session
         self.entry = entry
+        self.lemmas = tuple(lemmas)     # the archive's entries, for useLemma
         self.filename = filename
         self.kx_label: dict[int, str] = {}
+        self.kx_formula_label: dict[int, object] = {}   # equivR's "A&B" / "!A&!B"
         self.kx_order: dict[int, tuple[tuple, tuple]] = {}
         self.kx_positions = True     # read positions in KeYmaera X's sequent order
 
@@ -61,6 +64,11 @@ class Interpreter(Tactics):
             return out
         if isinstance(node, Branch):
             return self.branch(node, goals)
+        if isinstance(node, Using):
+            out = []
+            for g in goals:
+                out.extend(self.using(node, g))
+            return out
         if isinstance(node, Either):
             out = []
             for g in goals:
@@ -120,14 +128,27 @@ class Interpreter(Tactics):
                     by_label.setdefault(_canon_label(lab), g)
             assigned: list[tuple[int, object]] = []
             used: set[int] = set()
+            unmatched: list[tuple[str, object]] = []
             for i, (label, t) in enumerate(cases):
                 g = by_label.get(_canon_label(label))
                 if g is None or g in used:
-                    have = ", ".join(f'"{self.kx_label[h]}"' for h in goals if self.kx_label.get(h))
-                    raise _Failed(f'<(...) at line {node.line}:{node.col}: no goal labelled '
-                                  f'"{label}" (goals: {have or "unlabelled"})')
+                    g = self._goal_with_formula(label, [h for h in goals if h not in used])
+                if g is None or g in used:
+                    unmatched.append((label, t))
+                    continue
                 used.add(g)
                 assigned.append((g, t))
+            # formula labels that no goal holds (KeYmaera X's unfold keeps [a:=e] boxes that
+            # ours executes): the goals left, in order — only the routing of branches
+            # depends on it, and a wrong one fails; a word label ("Use") never pairs so
+            left = [h for h in goals if h not in used]
+            if unmatched and all(self._is_formula(lab, left[0]) for lab, _ in unmatched):
+                assigned.extend(zip(left, (t for _, t in unmatched)))
+            elif unmatched:
+                label = unmatched[0][0]
+                have = ", ".join(f'"{self.kx_label[h]}"' for h in goals if self.kx_label.get(h))
+                raise _Failed(f'<(...) at line {node.line}:{node.col}: no goal labelled '
+                              f'"{label}" (goals: {have or "unlabelled"})')
             order = {g: i for i, g in enumerate(goals)}
             assigned.sort(key=lambda p: order[p[0]])
         else:
@@ -136,6 +157,78 @@ class Interpreter(Tactics):
         for g, t in assigned:
             out.extend(self.run(t, [g]))
         return out
+
+    def _is_formula(self, label: str, g: int) -> bool:
+        """Whether a branch label reads as a formula with an operator (not a word)."""
+        if label.strip().replace(" ", "").isalnum():
+            return False
+        try:
+            self.formula(StrArg(label), g)
+            return True
+        except (ParseError, TacticFailed):
+            return False
+
+    def _goal_with_formula(self, label: str, goals: list[int]) -> int | None:
+        """KeYmaera X 5 labels the branches of ``orL``, ``andR``, ``cut``, … by the formula
+        each one gained (``<("w=1": …, "w=-1": …)``; ``equivR``'s by ``A&B`` and ``!A&!B``):
+        the first of ``goals`` whose sequent holds ``label`` read as a formula (:func:`_holds`)
+        and that the other goals do not all hold (None if the label is no formula or no goal
+        holds it).  Only which branch runs which tactic depends on it, never a proof step."""
+        try:
+            f = self.formula(StrArg(label), goals[0]) if goals else None
+        except (ParseError, TacticFailed):
+            return None
+        if f is None:
+            return None
+        named = [h for h in goals if self.kx_formula_label.get(h) == f]
+        if named:
+            return named[0]
+        holding = [h for h in goals if _holds(f, self.s.sequent(h))]
+        if not holding or (len(holding) == len(goals) > 1):
+            return None
+        return holding[0]
+
+    def using(self, node: Using, g: int) -> list[int]:
+        """``t using "f1 :: ... :: nil"``: hide every formula of g that is neither listed nor
+        at the position ``t`` names (weakening: sound whatever is hidden), then run ``t``.
+        KeYmaera X abbreviates the hidden formulas and gives them back to the goals ``t``
+        leaves open; ours stay without them, so only a ``t`` that closes its goal (``QE``,
+        ``id``, ``dIClose``, the common case) proves exactly what KeYmaera X's does."""
+        seq = self.s.sequent(g)
+        keep: set[int] = set()
+        for arg in node.formulas:
+            f = self.formula(arg, g)
+            at = [p for p in range(-len(seq.ante), len(seq.succ) + 1) if p and seq.at(p) == f]
+            if not at:
+                raise _Failed(f"using line {node.line}:{node.col}: {arg} is not in the sequent")
+            keep.update(at)
+        body = node.body
+        fixed: list[tuple[int, PosArg]] = []      # (our position, its argument) of the body's call
+        if isinstance(body, Call):
+            for a in body.args:
+                if isinstance(a, PosArg) and a.search is None:
+                    p = self.our_position(g, a.base)
+                    keep.add(p)
+                    fixed.append((p, a))
+                elif isinstance(a, PosArg):
+                    keep.update(self.candidates(body, g, a, "RL"))
+        kept_formulas = {p: seq.at(p) for p, _ in fixed}
+        h = g
+        for p in sorted((p for p in range(-len(seq.ante), len(seq.succ) + 1)
+                         if p and p not in keep), key=abs, reverse=True):
+            (h,) = self.apply(h, "hide", p)
+        if fixed:
+            args = list(body.args)
+            for p, a in fixed:
+                args[body.args.index(a)] = self._kx_position_of(h, kept_formulas[p], p > 0, a)
+            body = Call(body.name, tuple(args), body.line, body.col)
+        return self.run(body, [h])
+
+    def _kx_position_of(self, g: int, f, succ: bool, a: PosArg) -> PosArg:
+        """The KeYmaera X position of formula f on one side of goal g (``a``'s sub-position)."""
+        ante, suc = self.kx_sequent(g)
+        i = (suc if succ else ante).index(f) + 1
+        return PosArg(i if succ else -i, a.sub, line=a.line, col=a.col)
 
     def call(self, node: Call, g: int) -> list[int]:
         spec = _TACTICS.get(node.name)
@@ -162,7 +255,13 @@ class Interpreter(Tactics):
 
     def apply(self, g: int, rule: str, *args, labels=None, kx=None) -> list[int]:
         before = self.kx_sequent(g)
+        eq = self.s.sequent(g).at(args[0]) if rule == "equivR" else None
         ids = self.s.apply(g, rule, *args, labels=labels)
+        if eq is not None and len(ids) == 2:
+            # KeYmaera X labels ↔R's premises "A&B" and "!A&!B" (whatever they hold)
+            from dl.syntax import And, Not
+            self.kx_formula_label[ids[0]] = And(eq.left, eq.right)
+            self.kx_formula_label[ids[1]] = And(Not(eq.left), Not(eq.right))
         if kx:
             for h, lab in zip(ids, kx):
                 self.kx_label[h] = lab
@@ -252,6 +351,9 @@ class Interpreter(Tactics):
             return {"R": succ, "L": ante}.get(side, succ + ante)
         cands = {"R": succ, "L": ante, "Rlast": succ[-1:], "Llast": ante[-1:]}[pos.search]
         if pos.formula is not None:
+            # 'R=="f" and 'R~="f" alike: f with the entry's definitions expanded, the very
+            # formula (our sequents hold no unexpanded definition to unify with; KeYmaera X's
+            # ~= would also unify f's own uninterpreted symbols, which we do not)
             f = self.formula(pos.formula, g)
             cands = [p for p in cands if seq.at(p) == f]
             if not cands:
@@ -285,6 +387,21 @@ class Interpreter(Tactics):
                 raise TacticFailed(f"QE: {self.s.notes.get(h, 'arithmetic failed')}")
 
 
+def _holds(f, seq) -> bool:
+    """Whether a branch label f describes sequent seq: f is one of its formulas, or a
+    conjunction of facts of it (a conjunct ``X`` in the antecedent, ``!X`` with X in the
+    succedent)."""
+    from dl.syntax import And, Not
+    if f in seq.ante or f in seq.succ:
+        return True
+
+    def fact(x) -> bool:
+        if isinstance(x, And):
+            return fact(x.left) and fact(x.right)
+        return x in seq.ante or (isinstance(x, Not) and x.arg in seq.succ)
+    return isinstance(f, And) and fact(f)
+
+
 #: the tactic names the interpreter runs (besides nil/skip, doall, ?(t), t*, t | s, <( .. ))
 SUPPORTED = tuple(sorted(_TACTICS))
 
@@ -303,7 +420,7 @@ def _check_supported(node) -> None:
     elif isinstance(node, Branch):
         for _, t in node.cases:
             _check_supported(t)
-    elif isinstance(node, (Repeat, Optional, DoAll)):
+    elif isinstance(node, (Repeat, Optional, DoAll, Using)):
         _check_supported(node.body)
 
 
@@ -312,7 +429,8 @@ EXPORT_PREFIX = "dl export"
 
 
 def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
-               filename: str = "<tactic>", kx_order: bool | None = None) -> list[int]:
+               filename: str = "<tactic>", kx_order: bool | None = None,
+               lemmas: tuple = ()) -> list[int]:
     """Run a Bellerophon tactic (AST, text, or a TacticText) on goal ``gid``; returns the goals
     it leaves open.  Raises UnsupportedTactic (before any step, for an unknown tactic name;
     during the run for an unsupported argument shape), TacticFailed (message names the tactic
@@ -320,7 +438,8 @@ def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
 
     Positions are read in KeYmaera X's sequent order (``kx_order``), except for a tactic
     written by ``dl export`` (its name, or the entry's first tactic's name, starts with
-    ``dl export``), whose positions are our kernel's."""
+    ``dl export``), whose positions are our kernel's.  ``lemmas``: the entries of the same
+    archive that ``useLemma`` may name (each is proved again where it is used)."""
     if kx_order is None:
         name = getattr(tactic, "name", None)
         if name is None and entry is not None and entry.tactic() is not None:
@@ -329,6 +448,6 @@ def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
     if isinstance(tactic, str) or (hasattr(tactic, "text") and hasattr(tactic, "line")):
         tactic = parse_tactic(tactic, filename=filename)
     _check_supported(tactic)
-    it = Interpreter(session, entry, filename)
+    it = Interpreter(session, entry, filename, lemmas=lemmas)
     it.kx_positions = kx_order
     return it.run(tactic, [gid])
