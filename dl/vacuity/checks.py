@@ -126,11 +126,28 @@ class _Run:
         # through its controller, is also a witness of Pre, of the loop head (when nothing
         # comes before the loop) and of a controller run that passes
         self.started = {}
+        self.domain_answer = {}         # what z3 said about each domain, when it was asked
         for site in odes:
-            w = self.query(site.prefix).solve(site.ode.domain)
+            q = self.query(site.prefix)
+            w = q.solve(site.ode.domain)
+            self.domain_answer[site.number] = q.answer
             if w is not None:
                 self.started[site.number] = w
+            elif q.answer == "unknown":
+                break           # z3 is out of its budget on this precondition: see below
+        first = self.queries.get(tuple(odes[0].prefix)) if odes else None
+        if not self.started and first is not None and first.answer == "unknown":
+            self.add("precondition", "not shown", short(self.sp.pre),
+                     "not searched further: z3 found no model of the first decision within its "
+                     "resource limit (z3: unknown; no witness, no vacuity proof)")
+            return self.checks
         if not self.precondition():
+            return self.checks
+        if self.hard:
+            # every further question is about the same precondition, and z3 found no model of
+            # it alone within its budget: asking again costs the budget each time, for nothing
+            self.add("controller", "not shown", "", "not searched: z3 found no model of the "
+                     "precondition within its resource limit (no witness, no vacuity proof)")
             return self.checks
         invariants = loop_invariants(self.session)
         for site in loops:
@@ -156,13 +173,15 @@ class _Run:
     def precondition(self) -> bool:
         pre = self.sp.pre
         q = _Lazy(lambda: self.query(()))           # asked only when no witness is at hand
+        self.hard = False
         w = next(iter(self.started.values()), None) or q.solve()
         if w is not None:
             self.add("precondition", "witness", short(pre),
                      "an exact rational state satisfies it (proposed by z3, checked exactly)",
                      shown_state(w[0], sorted(free_vars(pre))))
             return True
-        if kernel_proves(Not(pre), self.timeout):
+        self.hard = q.answer == "unknown"
+        if q.answer == "unsat" and kernel_proves(Not(pre), self.timeout):
             self.add("precondition", "vacuous", short(pre),
                      "no state satisfies it: the kernel proves ¬Pre")
             return False
@@ -176,7 +195,8 @@ class _Run:
         w = (first[0], first[0]) if first is not None and not site.prefix else q.solve()
         where = f"loop {site.number}"
         if w is None:
-            if kernel_proves(Imply(self.sp.pre, _boxed(site.prefix, FalseF())), self.timeout):
+            if q.answer == "unsat" and \
+                    kernel_proves(Imply(self.sp.pre, _boxed(site.prefix, FalseF())), self.timeout):
                 self.add("loop-head", "vacuous", where,
                          "no run from Pre reaches the loop: the kernel proves Pre -> [steps]false")
             else:
@@ -228,13 +248,13 @@ class _Run:
                      "steps before it re-run exactly)", shown_state(w[1], sorted(free_vars(dom))))
             return
         goal = Imply(self.sp.pre, _boxed(site.prefix, Not(dom)))
-        if kernel_proves(goal, self.timeout):
+        if self.domain_answer.get(site.number) == "unsat" and kernel_proves(goal, self.timeout):
             self.add("domain", "vacuous", where,
                      "false wherever the ODE starts from an initial state: the kernel proves "
                      "Pre -> [steps]¬Q" + ("; no loop iteration completes" if site.loop else ""))
             return
         self.add("domain", "not shown", where, f"no reachable state in the domain found "
-                                               f"(z3: {q.answer})")
+                                               f"(z3: {self.domain_answer.get(site.number, 'not asked')})")
 
     # (c)
     def controller(self, site: LoopSite) -> bool:
@@ -251,7 +271,7 @@ class _Run:
                      "first decision, re-run exactly)", shown_state(w[1]))
             return True
         goal = Imply(self.sp.pre, _boxed(site.prefix + site.controller, FalseF()))
-        if kernel_proves(goal, self.timeout):
+        if q.answer == "unsat" and kernel_proves(goal, self.timeout):
             self.add("controller", "vacuous", where,
                      "every choice fails a test at every initial state: the kernel proves "
                      "Pre -> [steps; ctrl]false")
@@ -412,7 +432,7 @@ class _Run:
         w = q.solve(goal, getattr(q, "fixed", None))
         tries = 0
         while w is None and rng is not None and tries < RANDOM_TRIES.get(self.effort, 2) \
-                and q.answer in ("sat", "unknown"):
+                and q.answer == "sat":
             tries += 1
             w = q.solve(goal, extra=self._random_box(rng))
         if w is None:

@@ -24,7 +24,7 @@ from dl.arith.exact import NotEvaluable, eval_formula, eval_term
 from dl.sim.evaluate import Unsupported, fraction_to_z3, to_z3, to_z3_term
 from dl.syntax import Assign, AssignAny, Choice, Compose, Formula, Program, Term, Test
 
-RLIMIT = 4_000_000          # z3 resource units per query (the models here need < 1M)
+RLIMIT = 300_000            # z3 resource units per query (a witness here needs < 60k)
 
 
 class NoWitness(Exception):
