@@ -72,6 +72,12 @@ The proof cache holds z3 answers in ~/.cache/dl-verify/answers (or $XDG_CACHE_HO
 or --cache DIR), authenticated by a key that only ever lives in ~/.cache/dl-verify/key;
 --recheck and --no-cache never read it.
 
+Vacuity (--vacuity, default quick): after a proof, exact witnesses that its runs exist (the
+precondition, each loop head and ODE domain, the controller), a kernel proof when they do not
+(the verdict line reads PROVED (vacuous: ...)), and a certified time-lock search (a warning:
+"time-lock: v >= 0 blocks at v = 0 with v' = -1 < 0"); mark an intended one with
+{x'=f & Q} @saturation(v >= 0).
+
 --json, --falsify and --changed take an optional value: a model name or .kyx file after one
 of them is a TARGET, not the option's value (write --json=FILE to name a file like a model).
 
@@ -79,7 +85,8 @@ exit status: 130 (Ctrl-C) or 143 (SIGTERM) if the run was interrupted (the repor
 written, marked interrupted); else 4 if dl itself failed (an internal error: a bug); else 2
 if any file or entry is an input error (others are still verified) or a report could not be
 written; else 1 if something is open/refuted/error (a proof script that stopped, crashed or
-hung included); else 0 (all proved).
+hung included), or proved but vacuous (unless --allow-vacuous), or time-locked at an
+unmarked atom under --strict; else 0 (all proved).
 """
 
 
@@ -197,6 +204,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print only one line per entry and the summary")
     v.add_argument("--progress", action="store_true",
                    help="print each obligation to stderr as it is sent to z3")
+    # vacuity (issue 22, dl/vacuity/): checks after each proof; what fails the gate
+    v.add_argument("--vacuity", choices=("off", "quick", "full"), default="quick",
+                   help="checks that a proved entry's runs exist (precondition, loop head, "
+                        "domains, controller) and a certified time-lock search: off, quick "
+                        "(default) or full (also the non-blocking proof)")
+    v.add_argument("--allow-vacuous", action="store_true",
+                   help="a proved entry that the checks show vacuous does not fail the run")
+    v.add_argument("--strict", action="store_true",
+                   help="a certified time-lock fails the run unless its blocking atom is "
+                        "marked @saturation(...) in the model")
 
     rp = sub.add_parser("report", help="merge JSON reports of shards (dl report merge)")
     rsub = rp.add_subparsers(dest="report_command", metavar="ACTION")
@@ -417,12 +434,14 @@ def cmd_verify(args) -> int:
 
     cache_dir = None if args.no_cache else (args.cache or gate.default_cache_dir())
     info = gate.RunInfo()
-    results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
-                       cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
-                       progress=progress, fallback=not args.no_fallback,
-                       falsify_dir=args.falsify, recheck=args.recheck,
-                       archives=archives, info=info,
-                       entry_budget=args.entry_budget)
+    from dl import vacuity
+    with vacuity.chosen(args.vacuity):      # the checks after each proof (issue 22)
+        results = gate.run(items, errors, jobs=args.jobs, timeout=args.timeout,
+                           cache_dir=cache_dir, dump_dir=args.dump_smt, on_entry=on_entry,
+                           progress=progress, fallback=not args.no_fallback,
+                           falsify_dir=args.falsify, recheck=args.recheck,
+                           archives=archives, info=info,
+                           entry_budget=args.entry_budget)
     return _write_verify_reports(args, results, plan, info)
 
 
@@ -456,7 +475,7 @@ def _write_verify_reports(args, results, plan, info) -> int:
     if interrupted:
         _err(f"dl verify: interrupted by {interrupted}; the reports show what was verified")
         return EXIT_INTERRUPTED + info.signal
-    code = exit_code(results)
+    code = exit_code(results, args.allow_vacuous, args.strict)
     if info.internal_errors:
         _err(f"dl verify: {info.internal_errors} internal error(s) of dl (see the entries "
              f"marked 'internal error')")
@@ -497,16 +516,26 @@ def version_text() -> str:
     return f"dl-verify {mine} (z3 {z3v}, sympy {spv})"
 
 
-def exit_code(results) -> int:
+def exit_code(results, allow_vacuous: bool = False, strict: bool = False) -> int:
+    """2 for an input error; 1 if an entry is not proved, or proved but vacuous (unless
+    ``allow_vacuous``), or time-locked at an unmarked atom under ``strict``; else 0."""
     if any(r.error or any(e.input_error for e in r.entries) for r in results):
         from dl.report.text import shown
         for r in results:
             if r.error:
                 _err(shown(r.error))
         return EXIT_USAGE
-    if all(e.status == "proved" for r in results for e in r.entries):
-        return EXIT_PROVED
-    return EXIT_NOT_PROVED
+    if not all(e.status == "proved" for r in results for e in r.entries):
+        return EXIT_NOT_PROVED
+    from dl.vacuity.record import gate_failures
+    failing = [(r, e, why) for r in results for e in r.entries
+               for why in gate_failures(e.vacuity, allow_vacuous, strict)]
+    if failing:
+        from dl.report.text import shown
+        for r, e, why in failing:
+            _err(f"{shown(r.file)} #{e.index}: {shown(why)}")
+        return EXIT_NOT_PROVED
+    return EXIT_PROVED
 
 
 def cmd_report(args) -> int:

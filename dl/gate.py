@@ -14,6 +14,7 @@ from dl.digest import sha256
 from dl.pipeline.results import SCHEMA_VERSION, EntryResult, FileResult
 from dl.records import record
 from dl.tactics.core import Obligation
+from dl.vacuity.record import VacuityReport
 from dl.verify import load_proof_module, read_archive, resolve_target, verify_file
 
 
@@ -345,6 +346,17 @@ def _import_before_forking(items, archives, falsify_dir) -> None:
         import dl.tactics.bellerophon  # noqa: F401
     if falsify_dir:
         import dl.sim.certify  # noqa: F401
+    from dl import vacuity
+    from dl.semantics import is_first_order
+    # the vacuity checks after each proof (issue 22); their time-lock search only for a model
+    # with a program (a first-order file needs neither)
+    if vacuity.settings.effort != "off" and any(
+            archive is not None and any(not e.error and not is_first_order(e.problem)
+                                        for e in archive.entries)
+            for archive in archives.values()):
+        import dl.vacuity.checks  # noqa: F401
+        import dl.vacuity.deeper  # noqa: F401
+        import dl.sim.ode_enclosure  # noqa: F401
 
 
 def _item_in_child(item: WorkItem, timeout, progress, fallback, falsify_dir, archive) -> dict:
@@ -426,7 +438,8 @@ def _entry_from_data(e: dict) -> EntryResult:
     return EntryResult(str(e["name"]), str(e["status"]), float(e["seconds"]), str(e["message"]),
                        obligations, method=str(e.get("method", "")),
                        input_error=bool(e.get("input_error", False)), index=int(e["index"]),
-                       problem=str(e.get("problem") or ""))
+                       problem=str(e.get("problem") or ""),
+                       vacuity=VacuityReport.from_json(e.get("vacuity")))   # issue 22
 
 
 def _planned_problem(item: WorkItem, archives: dict) -> str | None:
@@ -511,6 +524,7 @@ def junit(results: list[FileResult], interrupted: str | None = None) -> str:
             if e.problem_sha256:
                 lines.append(f'        <property name="problem_sha256" '
                              f'value="{e.problem_sha256}"/>')
+            lines += _vacuity_properties(e)
             lines.append('      </properties>')
             detail = "\n".join(
                 f"[{o.status}] {o.label}" + (f": {o.reason}" if o.status != "proved" and o.reason else "")
@@ -527,6 +541,22 @@ def junit(results: list[FileResult], interrupted: str | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _vacuity_properties(e: EntryResult) -> list[str]:
+    """JUnit properties of the vacuity checks: ``vacuity`` (vacuous | time-lock | ok), then
+    one ``vacuity.<check>`` per check with its status and subject."""
+    from xml.sax.saxutils import quoteattr
+    from dl.report.text import shown
+    v = e.vacuity
+    if v is None:
+        return []
+    overall = "vacuous" if v.vacuous else "time-lock" if v.time_locks else "ok"
+    out = [f'        <property name="vacuity" value="{overall}"/>']
+    for i, c in enumerate(v.checks):
+        text = f"{c.status}: {c.subject}" if c.subject else c.status
+        out.append(f'        <property name="vacuity.{i}.{c.kind}" value={quoteattr(shown(text))}/>')
+    return out
+
+
 def results_from_json(doc: dict) -> list[FileResult]:
     """Read back a JSON report (one file, or ``{"files": [...]}``); every entry must carry its
     ``index`` (reports before schema version 1 did not and are refused)."""
@@ -541,7 +571,8 @@ def results_from_json(doc: dict) -> list[FileResult]:
                                            dict(o.get("counterexample", {})))
                                 for o in e["obligations"]],
                                method=e.get("method", ""), input_error=e.get("input_error", False),
-                               index=int(e["index"]), problem=e.get("problem") or "")
+                               index=int(e["index"]), problem=e.get("problem") or "",
+                               vacuity=VacuityReport.from_json(e.get("vacuity")))
                    for e in f["entries"]]
         out.append(FileResult(f["file"], entries, f.get("error", "")))
     return out

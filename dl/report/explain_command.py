@@ -43,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write to OUT (default: standard output)")
     parser.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                         help="z3 time limit per obligation (default 10)")
+    parser.add_argument("--vacuity", choices=("off", "quick", "full"), default="quick",
+                        help="the vacuity section's effort (as dl verify --vacuity)")
 
 
 def _format_for(args) -> str:
@@ -97,7 +99,9 @@ def _run(args) -> int:
             print(f"{proof}: cannot load the proof script: {type(exc).__name__}: {exc}",
                   file=sys.stderr)
             return 2
-    result = verify_file(model, args.entry, module, timeout=getattr(args, "timeout", 10.0))
+    from dl import vacuity
+    with vacuity.chosen(getattr(args, "vacuity", "quick")):
+        result = verify_file(model, args.entry, module, timeout=getattr(args, "timeout", 10.0))
     if result.error:
         print(result.error, file=sys.stderr)
         return 2
