@@ -22,7 +22,7 @@ verdict step).
   with a counterexample at which exact evaluation makes the statement false.
 
 The evaluator here is independent of ``dl.sim`` and ``dl.arith.exact`` on purpose: it must
-not share a bug with the code it checks.  ``tests/test_redteam_fuzz.py`` runs a small seeded
+not share a bug with the code it checks.  ``tests/test_fuzz_programs.py`` runs a small seeded
 sample; this script runs long campaigns.
 """
 from __future__ import annotations

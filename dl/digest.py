@@ -3,7 +3,7 @@ planned file and the oracle's own source, so ``import hashlib`` — which loads 
 binding (≈ 4 ms) to offer every algorithm — would be paid on every start for this one.
 
 CPython's own SHA-256 module gives the same digest without OpenSSL (``hashlib`` falls back to
-it too); where it is missing ``hashlib``'s is used.  ``tests/test_speed_startup_records.py``
+it too); where it is missing ``hashlib``'s is used.  ``tests/test_records.py``
 compares the two.  This module imports nothing of ``dl``.
 """
 from __future__ import annotations

@@ -18,7 +18,7 @@ syntax nodes of ``dl.syntax`` do:
   ``__dataclass_params__``, made on first use from a shadow dataclass, so that
   ``dataclasses.fields``, ``replace``, ``asdict`` and ``is_dataclass`` see what they saw.
 
-``tests/test_speed_startup_records.py`` checks every converted class against its field list
+``tests/test_records.py`` checks every converted class against its field list
 written out there.  This module imports nothing of ``dl``: every layer may use it.
 """
 from __future__ import annotations

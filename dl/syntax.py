@@ -13,7 +13,7 @@ dataclasses they were: keyword or positional construction, assignment raises
 ``match``, pickling carries the fields only, and ``dataclasses.fields``/``replace``/
 ``is_dataclass`` and ``__dataclass_fields__`` work (made on first use).  Each node class
 lists its fields in ``_fields`` (constructor order) and the ones that take part in
-equality in ``_compared``, as ``namedtuple`` does; ``tests/test_speed_syntax.py`` checks
+equality in ``_compared``, as ``namedtuple`` does; ``tests/test_syntax_records.py`` checks
 every class against that list.
 
 Grammar (Platzer, *Logical Foundations of Cyber-Physical Systems*, ch. 2-5)::

@@ -513,7 +513,7 @@ def _new_solver(ctx: "z3.Context", params: tuple[int, int]) -> "z3.Solver":
     The parameters go in one call *before* the solver is set up: z3 then only records them
     (``Z3_solver_set_params`` validates and re-configures only a solver that exists) and
     builds the solver with them — the same parameters in the same place at ``check`` as the
-    seed set before set-up and the budget after it (``tests/test_speed_oracle_equiv.py``).
+    seed set before set-up and the budget after it (``tests/test_oracle_setup.py``).
     z3 sets its solver up lazily on first use; that costs as much as a small question."""
     solver = z3.Solver(ctx=ctx)
     solver.set("random_seed", 0, "rlimit", params[0], "timeout", params[1])

@@ -79,7 +79,7 @@ class Sequent:
     :meth:`add_ante`, :meth:`add_succ`, :meth:`_edited`) derive it from the goal's by the
     formulas they change, so a step that changes one formula costs the same however large the
     antecedent has grown (a loop body of n assignments leaves n equations in it).
-    ``tests/test_speed_linear.py`` compares it with a plain recomputation."""
+    ``tests/test_kernel_sequent_index.py`` compares it with a plain recomputation."""
     __slots__ = ("ante", "succ", "_names", "_free", "_ia", "_is", "_ta")
     ante: tuple[Formula, ...]
     succ: tuple[Formula, ...]

@@ -4,7 +4,7 @@ Random Definitions blocks (constants, functions, predicates and programs using e
 parameters named like state variables on purpose) and a Problem using them: the reader's
 expansion, evaluated exactly at random states, must mean what a direct reading of the
 definitions means (a body's variables other than its parameters are the state's).  Before the
-fix of ``tests/test_redteam_definitions.py`` the seeded sample below found 4 such
+fix of ``tests/test_definitions_parameters.py`` the seeded sample below found 4 such
 disagreements; the direct reading is tested on that hole so the sample can fail.
 """
 import importlib.util

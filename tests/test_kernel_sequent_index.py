@@ -20,7 +20,7 @@ from dl.parse import parse_formula
 from dl.semantics import all_vars, fresh_name, rename
 from dl.syntax import And, Cmp, Exists, Formula, Not, Var
 
-from tests.test_speed_kernel import ForeignAnd, _assignb_eq_reference
+from tests.test_kernel_fast_paths import ForeignAnd, _assignb_eq_reference
 
 
 def _plain(fs) -> dict:
