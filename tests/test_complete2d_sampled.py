@@ -182,7 +182,9 @@ def test_the_follower_turns_in_place_and_follows(source):
 
 def test_the_adversary_finds_no_violation(source):
     result = simulate(pinned(source), runs=2, steps=6, seed=0, strategy="adversarial")
-    assert result.runs == 2 and result.counterexample is None and result.worst_margin >= 0
+    # the worst margin is a floating-point figure: at the band's edge it carries rounding
+    # (-1.4e-10 once the simulator's min/max changed); a real violation is far larger
+    assert result.runs == 2 and result.counterexample is None and result.worst_margin >= -1e-6
     assert any(tr.duration > 0 for tr in result.samples)
 
 

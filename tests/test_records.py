@@ -31,6 +31,7 @@ from dl.pipeline.locate import Place
 from dl.pipeline.results import EntryResult, FileResult
 from dl.syntax import Cmp, Number, Var
 from dl.tactics.core import Obligation, OpenGoal, RuleApplication
+from dl.vacuity.record import VacuityReport
 
 NO = dataclasses.MISSING            # no default: a required argument
 NOT_INIT = object()                 # not an argument of __init__ (the kernel fills it)
@@ -107,7 +108,8 @@ SPEC: dict[type, tuple[bool, bool, list]] = {
         ("line", "int", False, True, 0, (0, 9)),
         ("shared", "Definitions", True, True, Definitions(), (Definitions(), Definitions((D2,)))),
         ("index", "int", False, True, 0, (0, 3)),
-        ("error", "str | None", True, True, None, (None, "f.kyx:1:1: no"))]),
+        ("error", "str | None", True, True, None, (None, "f.kyx:1:1: no")),
+        ("saturations", "tuple[Formula, ...]", False, True, (), ((), (A,)))]),
     Archive: (True, False, [
         ("entries", "tuple[Entry, ...]", True, True, NO, ((E1,), (E1, E2))),
         ("shared_definitions", "Definitions", True, True, Definitions(),
@@ -143,7 +145,8 @@ SPEC: dict[type, tuple[bool, bool, list]] = {
         ("session", "ProofSession | None", True, True, None, (None, "session")),
         ("input_error", "bool", True, True, False, (False, True)),
         ("index", "int", True, True, -1, (-1, 0)),
-        ("problem", "str", True, True, "", ("", "x > 0"))]),
+        ("problem", "str", True, True, "", ("", "x > 0")),
+        ("vacuity", "VacuityReport | None", True, True, None, (None, VacuityReport("quick")))]),
     FileResult: (False, False, [
         ("file", "str", True, True, NO, ("a.kyx", "b.kyx")),
         ("entries", "list[EntryResult]", True, True, NO, ([R1], [R1, R2])),
