@@ -16,13 +16,15 @@ from __future__ import annotations
 from dl.notation import SHARED, UNICODE, Abbreviations, Context, Token, render
 from dl.report.document import Figure, Lemma, Obl
 from dl.syntax import (
-    ODE, And, Box, Choice, Compose, Diamond, Equiv, Exists, Forall, Formula, Imply, Loop, Not, Or,
-    Test,
+    ODE, And, Box, Choice, Cmp, Compose, Diamond, Equiv, Exists, Forall, Formula, Imply, Loop, Not,
+    Or, Test,
 )
 
 #: a formula shorter than this (in characters, its own long parts named) is written out
 MIN_CHARS = 56
-_NAMEABLE = (And, Or, Imply, Equiv, Forall, Exists, Not)
+# a long comparison too: the facts an obligation is proved from repeat one long envelope
+# inequality in every branch (the held follower's page was 3 MB, 0.6 MB of it such lists)
+_NAMEABLE = (And, Or, Imply, Equiv, Forall, Exists, Not, Cmp)
 
 
 class _Counter:
