@@ -128,16 +128,22 @@ class Mutant:
     link: int        # the link it breaks
 
 
-def chain_text(n: int, mutant: Mutant | None = None) -> str:
-    """The ``.kyx`` archive of a leader and ``n`` followers."""
+def check_request(n: int, mutant: Mutant | None, mutants: tuple[str, ...]) -> None:
+    """A chain of ``n`` followers with ``mutant`` (one of ``mutants``) can be written, or a
+    ValueError says why not (shared by the section-5 chain and the 2D chain)."""
     if not isinstance(n, int) or n < 1 or n > MAX_FOLLOWERS:
         raise ValueError(f"the number of followers must be between 1 and {MAX_FOLLOWERS}, "
                          f"not {n}")
     if mutant is not None:
-        if mutant.kind not in MUTANTS:
-            raise ValueError(f"unknown mutant {mutant.kind!r} (known: {', '.join(MUTANTS)})")
+        if mutant.kind not in mutants:
+            raise ValueError(f"unknown mutant {mutant.kind!r} (known: {', '.join(mutants)})")
         if not 1 <= mutant.link <= n or (mutant.kind == "speed" and mutant.link != 1):
             raise ValueError(f"mutant {mutant.kind} cannot be placed at link {mutant.link}")
+
+
+def chain_text(n: int, mutant: Mutant | None = None) -> str:
+    """The ``.kyx`` archive of a leader and ``n`` followers."""
+    check_request(n, mutant, MUTANTS)
     speed = SPEED_BOUND if not (mutant and mutant.kind == "speed") else f"2*{SPEED_BOUND}"
     chase_offset = {k: "-minfd" for k in range(1, n + 1)}
     if mutant and mutant.kind == "chase":

@@ -27,9 +27,7 @@ pair of robots at least minfd apart.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from dl.chain.model import MAX_FOLLOWERS, apart, halves, x, y
+from dl.chain.model import MAX_FOLLOWERS, Mutant, apart, check_request, halves, x, y  # noqa: F401
 
 CONSTANTS = ("A>0 & B>0 & T>0 & minr>0 & V>0 & 0<=Vb & Vb<=V & Ah>0 & eps>0 & minfd>0"
              " & maxfd>2*eps"
@@ -172,22 +170,9 @@ def safety(n: int) -> str:
     return " & ".join(parts)
 
 
-@dataclass(frozen=True)
-class Mutant:
-    kind: str        # one of MUTANTS
-    link: int        # the link it breaks
-
-
 def chain_text(n: int, mutant: Mutant | None = None) -> str:
     """The ``.kyx`` archive of a leader and ``n`` differential-drive followers."""
-    if not isinstance(n, int) or n < 1 or n > MAX_FOLLOWERS:
-        raise ValueError(f"the number of followers must be between 1 and {MAX_FOLLOWERS}, "
-                         f"not {n}")
-    if mutant is not None:
-        if mutant.kind not in MUTANTS:
-            raise ValueError(f"unknown mutant {mutant.kind!r} (known: {', '.join(MUTANTS)})")
-        if not 1 <= mutant.link <= n or (mutant.kind == "speed" and mutant.link != 1):
-            raise ValueError(f"mutant {mutant.kind} cannot be placed at link {mutant.link}")
+    check_request(n, mutant, MUTANTS)
     speed = "2*V" if mutant and mutant.kind == "speed" else "V"
     variables = "\n".join(
         "  Real " + ", ".join(names(k).values()) + ";" for k in range(1, n + 1))
