@@ -151,7 +151,7 @@ class Query:
         self.encoder = encoder
         self.pre = pre
         self.answer = "unknown"
-        self.solver = None
+        self.encoded = False          # the precondition and the steps could be put to z3
         try:
             self.env, cons, self.plans = encoder.steps(progs, dict(encoder.initial))
             base = [to_z3(pre, encoder.initial), cons]
@@ -162,31 +162,30 @@ class Query:
         # which is far slower on nonlinear goals than a fresh solver's nlsat
         self.base = base
         self.rlimit = rlimit
-        self.solver = True
+        self.encoded = True
         self.keys = [encoder.initial[n] for n in encoder.names] + _any_vars(self.plans)
 
     def solve(self, goal: Formula | None = None, extra=None):
         """A witness ``(initial state, final state)`` of ``Pre ∧ steps ∧ goal(final)`` that
         survives the exact re-run, or None (``self.answer`` says what z3 said)."""
-        if self.solver is None:
+        if not self.encoded:
             return None
         s = z3.Solver()
         s.set("rlimit", self.rlimit)
         s.add(*self.base)
-        if True:
-            try:
-                if goal is not None:
-                    s.add(to_z3(goal, self.env))
-                if extra is not None:
-                    s.add(extra)
-            except (Unsupported, KeyError) as exc:
-                self.answer = f"cannot encode: {exc}"
-                return None
-            r = s.check()
-            self.answer = str(r)
-            if r != z3.sat:
-                return None
-            return self._exact(s, goal)
+        try:
+            if goal is not None:
+                s.add(to_z3(goal, self.env))
+            if extra is not None:
+                s.add(extra)
+        except (Unsupported, KeyError) as exc:
+            self.answer = f"cannot encode: {exc}"
+            return None
+        r = s.check()
+        self.answer = str(r)
+        if r != z3.sat:
+            return None
+        return self._exact(s, goal)
 
     def _exact(self, s, goal):
         keys = self.keys
