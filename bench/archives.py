@@ -1,7 +1,7 @@
 r"""Benchmark over a folder of other people's archives: how many entries we read and prove.
 
     .venv/bin/python bench/archives.py DIR [--jobs N] [--budget SECONDS] [--timeout SECONDS]
-                                          [--entry-budget STEPS] [--sample N [--seed S]]
+                                          [--entry-budget STEPS] [--cpu] [--sample N [--seed S]]
                                           [--list] [--json FILE] [--report JSON] [--sos]
 
 Every ``.kyx``/``.kya``/``.key`` file under DIR is read; each of its entries is verified as
@@ -10,8 +10,10 @@ its own.  ``--entry-budget STEPS`` gives every entry the deterministic budget of
 ``dl verify --entry-budget`` (proof steps, :mod:`dl.tactics.budget`): an entry over it is
 ``over budget`` (open, reason "entry budget"), the same on a quiet and on a loaded machine.
 The process is also killed after ``--budget`` seconds (status ``killed``: the one
-machine-dependent outcome, a safety net for work between steps), so one slow entry cannot
-stall the run.  ``--sample N`` verifies N entries drawn at random (``--seed``, default 0)
+machine-dependent outcome, a safety net for work between steps and for z3 questions that run
+past their resource limit), so one slow entry cannot stall the run.  With ``--cpu`` the
+budget counts the entry's own CPU seconds (Linux ``/proc``), so a loaded machine kills the
+same entries as a quiet one; a wall-clock limit of ``CPU_WALL_FACTOR`` times the budget stays.  ``--sample N`` verifies N entries drawn at random (``--seed``, default 0)
 from all entries read, the same ones every time.  ``.hhl`` files (HHLPy's problems) are
 translated to dL first (:func:`dl.parse.hhl.hhl_to_kyx`, which says why the translation is
 faithful) and proved by ``auto`` with their annotations.
@@ -54,6 +56,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
+import os
 import re
 import statistics
 import sys
@@ -304,8 +307,29 @@ def collect(root: Path) -> tuple[list[tuple[Path, int, str]], list[dict]]:
     return jobs, unread
 
 
+def cpu_seconds(pid: int) -> float | None:
+    """The CPU time (user + system) process ``pid`` has used so far, from Linux's
+    ``/proc/PID/stat`` (None where there is no /proc, or the process is gone).  z3 runs inside
+    the child as a library, so the child's own time is all its work."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    # after the command's closing parenthesis: state is field 3 of stat(5), utime 14, stime 15
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+#: with --cpu, an entry is also killed after this many times its CPU budget in wall-clock time
+#: (a child that waits rather than works, and a machine loaded past all reason)
+CPU_WALL_FACTOR = 6
+
+
 def run(jobs, budget: float, timeout: float, njobs: int, progress: bool,
-        entry_budget: int | None = None) -> list[dict]:
+        entry_budget: int | None = None, cpu: bool = False) -> list[dict]:
+    """Verify ``jobs`` in ``njobs`` children at a time.  A child is killed after ``budget``
+    seconds of wall-clock time, or, with ``cpu``, after ``budget`` seconds of its own CPU
+    time (so a loaded machine kills the same entries as a quiet one) or ``CPU_WALL_FACTOR``
+    times that in wall-clock time, whichever comes first."""
     import dl.verify  # noqa: F401  (imported once here: every forked child shares it)
     ctx = mp.get_context("fork")
     pending = list(jobs)
@@ -337,11 +361,13 @@ def run(jobs, budget: float, timeout: float, njobs: int, progress: bool,
             elif not proc.is_alive():
                 row = {"status": "crash", "method": "", "reason": f"crash: exit {proc.exitcode}",
                        "seconds": elapsed}
-            elif elapsed > budget:
+            elif (used := _used(proc.pid, elapsed, cpu)) > budget or \
+                    (cpu and elapsed > CPU_WALL_FACTOR * budget):
                 proc.kill()
                 proc.join()
+                clock = "CPU" if cpu and used > budget else "wall clock"
                 row = {"status": "killed", "method": "",
-                       "reason": f"killed after {budget:g} s (wall clock)", "seconds": elapsed}
+                       "reason": f"killed after {budget:g} s ({clock})", "seconds": elapsed}
             if row is None:
                 still.append(item)
                 continue
@@ -353,6 +379,16 @@ def run(jobs, budget: float, timeout: float, njobs: int, progress: bool,
                       + (f"  [{row['reason']}]" if row["reason"] else ""), file=sys.stderr)
         running = still
     return rows
+
+
+def _used(pid: int, elapsed: float, cpu: bool) -> float:
+    """What the kill budget counts: the child's CPU seconds (``cpu``, where /proc has them),
+    else its wall-clock seconds."""
+    if cpu:
+        seconds = cpu_seconds(pid)
+        if seconds is not None:
+            return seconds
+    return elapsed
 
 
 def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
@@ -473,6 +509,9 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="entries verified at once (default 1)")
     ap.add_argument("--budget", type=float, default=60.0,
                     help="seconds per entry before it is killed (default 60)")
+    ap.add_argument("--cpu", action="store_true",
+                    help="--budget counts each entry's CPU seconds, not wall-clock seconds "
+                         f"(Linux; a wall-clock limit of {CPU_WALL_FACTOR}x stays as a safety net)")
     ap.add_argument("--timeout", type=float, default=10.0, help="z3 seconds per question")
     ap.add_argument("--entry-budget", type=int, default=None, metavar="STEPS",
                     help="proof steps per entry, as dl verify --entry-budget (deterministic)")
@@ -501,7 +540,8 @@ def main(argv=None) -> int:
         jobs, unread = sample(jobs, args.sample, args.seed), []
         print(f"a sample of {len(jobs)} entries (seed {args.seed}); files that do not read "
               "are left out", file=sys.stderr)
-    rows = run(jobs, args.budget, args.timeout, max(1, args.jobs), args.list, args.entry_budget)
+    rows = run(jobs, args.budget, args.timeout, max(1, args.jobs), args.list, args.entry_budget,
+               args.cpu)
     report(args.dir, rows, unread)
     if args.json:
         args.json.write_text(json.dumps({"rows": rows, "unread": unread}, indent=1))

@@ -185,3 +185,34 @@ def test_bench_reason_categories_are_a_fixed_small_set(capsys):
     for cat in REASON_CATEGORIES:          # every category, in order, even when 0
         assert cat in table
     assert table.index(REASON_CATEGORIES[0]) < table.index(REASON_CATEGORIES[-1])
+
+
+def test_bench_cpu_seconds_counts_this_process_work():
+    import os
+    import sys
+
+    from bench.archives import _used, cpu_seconds
+    if not sys.platform.startswith("linux"):
+        pytest.skip("/proc is Linux's")
+    before = cpu_seconds(os.getpid())
+    sum(i * i for i in range(300_000))          # some work of this process
+    after = cpu_seconds(os.getpid())
+    assert before is not None and after >= before >= 0
+    assert cpu_seconds(2**22 + 12345) is None    # no such process
+    assert _used(os.getpid(), 7.5, cpu=False) == 7.5   # without --cpu: the wall clock
+
+
+def test_bench_cpu_budget_kills_by_the_entry_own_time(tmp_path):
+    """With --cpu the budget counts the child's CPU seconds: a budget far below what any
+    verification of a loop with an ODE needs (one clock tick) kills it, and the row says CPU."""
+    import json
+    import sys
+
+    from bench.archives import main
+    if not sys.platform.startswith("linux"):
+        pytest.skip("/proc is Linux's")
+    (tmp_path / "a.kyx").write_text((ARCHIVES / "cars.kyx").read_text())
+    out = tmp_path / "rows.json"
+    assert main([str(tmp_path), "--cpu", "--budget", "0.01", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert rows and all(r["status"] == "killed" and "(CPU)" in r["reason"] for r in rows)
