@@ -235,12 +235,31 @@ def test_body_with_undefined_program_is_checked_too():
     assert parse_archive(archive("HP a; Bool p() <-> [a;] true;", "p()")).entries[0]
 
 
-def test_hints_are_checked_like_the_rest():
-    # an @invariant hint is read in the loop's states: a state predicate there needs a parameter
-    assert re.search("definition J .* the loop", read_error(archive("Bool J() <-> y >= 0;", "y >= 0 -> [{y := y + 1;}*@invariant(J())] y >= 0")))
-    e = parse_archive(archive("Bool J(Real v) <-> v >= 0;",
-                              "y >= 0 -> [{y := y + 1;}*@invariant(J(y))] y >= 0")).entries[0]
-    assert e.expanded_problem() is not None
+def test_hints_speak_of_the_states_they_annotate(tmp_path):
+    """An @invariant hint means nothing (the kernel proves every use of it), so a definition
+    used there is expanded as written, in the loop's or ODE's states, as KeYmaera X's own
+    examples use it (``@invariant(loopinv())``); the same use outside a hint still clashes."""
+    from dl.syntax import Box, Imply, Loop, Number
+    loop_hint = archive("Bool J() <-> y >= 0;", "y >= 0 -> [{y := y + 1;}*@invariant(J())] y >= 0")
+    [e] = parse_archive(loop_hint).entries
+    problem = e.expanded_problem()
+    assert isinstance(problem, Imply) and isinstance(problem.right, Box)
+    assert isinstance(problem.right.program, Loop)
+    assert problem.right.program.invariants == (Cmp(">=", Var("y"), Number(0)),)
+    assert verify_text(tmp_path, loop_hint).entries[0].status == "proved"
+    ode_hint = archive("Bool J() <-> x + y = 1;",
+                       "x + y = 1 -> [{x' = y, y' = -y}@invariant(J())] x + y = 1")
+    assert verify_text(tmp_path, ode_hint, "ode.kyx").entries[0].status == "proved"
+    # a hint on a false Problem proves nothing: it is only tried
+    false = archive("Bool J() <-> y >= 0;", "y >= 0 -> [{y := y - 1;}*@invariant(J())] y >= 0")
+    assert verify_text(tmp_path, false, "false.kyx").entries[0].status != "proved"
+    # outside the hint the same definition is a rigid predicate, and its capture an error
+    assert re.search(r"definition J .* the program \[\{y := y \+ 1;\}\*", read_error(archive(
+        "Bool J() <-> y >= 0;", "y >= 0 -> [{y := y + 1;}*@invariant(J())] J()")))
+    # a definition's body is checked even when it is used only in a hint
+    assert re.search(r"definition c .* definition of J: .* \[y := 1;\]", read_error(archive(
+        "Real c() = y; Bool J() <-> [y := 1;] c() = 1;",
+        "y >= 0 -> [{y := y + 1;}*@invariant(J())] y >= 0")))
 
 
 def test_cycles_through_programs_are_reported():

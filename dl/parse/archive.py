@@ -345,6 +345,7 @@ class _Expander:
         self.sites: list[str] = ["the Problem"]
         self.uses: list[_Use] = []
         self.params: frozenset[str] = frozenset()   # of the definition whose body is expanded
+        self.in_hint = False                        # expanding an @invariant annotation
 
     # -- bookkeeping --
     def enter(self, d: Definition) -> None:
@@ -366,12 +367,14 @@ class _Expander:
             [_Binder(f"the parameter(s) {', '.join(d.params)} of {d.name}", frozenset(d.params))]
             if d.params else [])
         saved_params, self.params = self.params, frozenset(d.params)
+        saved_hint, self.in_hint = self.in_hint, False     # a body is checked as written
         self.sites.append(f"the definition of {d.name}")
         try:
             b = None if d.body is None else self.expr(d.body)
         finally:
             self.binders = saved
             self.params = saved_params
+            self.in_hint = saved_hint
             self.sites.pop()
             self.active.pop()
         self.done[d.name] = b
@@ -399,7 +402,8 @@ class _Expander:
 
     def use(self, d: Definition, body: Expr, args: tuple[Term, ...]) -> Expr:
         """Record the use for the clash check, then put the arguments in for the parameters."""
-        self.uses.append(_Use(d, body, tuple(self.binders), self.sites[-1]))
+        if not self.in_hint:
+            self.uses.append(_Use(d, body, tuple(self.binders), self.sites[-1]))
         if not d.params:
             return body
         try:
@@ -525,6 +529,20 @@ class _Expander:
             case _:
                 raise TypeError(f"not a formula: {f!r}")
 
+    def hint(self, j: Formula) -> Formula:
+        """An ``@invariant`` annotation, expanded as written: a definition used there speaks
+        of the states of the loop or ODE it annotates (KeYmaera X's examples write
+        ``@invariant(loopinv())`` with ``loopinv()`` over the program's variables), so it is
+        not checked for capture.  That is safe because a hint means nothing: it is a candidate
+        the tactics try, and every use of it is proved by the kernel like any other cut.  A
+        definition's own body is still checked (:meth:`body`), and a use outside the hint is
+        checked as ever."""
+        saved, self.in_hint = self.in_hint, True
+        try:
+            return self.formula(j)
+        finally:
+            self.in_hint = saved
+
     def program(self, p: Program) -> Program:
         match p:
             case Assign(name=x, term=e):
@@ -554,7 +572,7 @@ class _Expander:
                         loop.what += (f" (the program {_with_program_symbol(b)} has no "
                                       f"definition and may change any variable)")
                         loop.names = None
-                    return Loop(b, tuple(self.formula(j) for j in invs))
+                    return Loop(b, tuple(self.hint(j) for j in invs))
                 finally:
                     self.binders.pop()
             case ODE(equations=eqs, domain=dom, invariants=invs):
@@ -562,7 +580,7 @@ class _Expander:
                            {v for x, _ in eqs for v in (x, prime(x))})
                 try:
                     return ODE(tuple((x, self.term(e)) for x, e in eqs), self.formula(dom),
-                               tuple(self.formula(j) for j in invs))
+                               tuple(self.hint(j) for j in invs))
                 except SyntaxInvariantError as e:
                     raise _error(None, f"cannot expand the ODE {_short(p)}: {e}") from None
                 finally:
