@@ -20,14 +20,15 @@ faithful) and proved by ``auto`` with their annotations.
 
 Printed: files and entries read, the count per status (``proved`` split by tactic and by
 auto), the same counts per **file class** (:func:`file_class`: tutorials, benchmarks, case
-studies, games, …, and the exercise, counterexample and parser-test files apart), the count
-per first open reason (over all, and for the entries that are not exercises or
-counterexamples), the entries not proved per **reason category** (:data:`REASON_CATEGORIES`:
+studies, games, …, and the exercise, counterexample, ModelPlex-input and parser-test files
+apart: the "main" figure leaves them out), the count per first open reason (over all, and for
+the main entries), the entries not proved per **reason category** (:data:`REASON_CATEGORIES`:
 a fixed, small set, every one printed in the same order, so two runs' tables line up), the
 median and maximum time per entry, and a **soundness alarm** for every
 proved entry whose file or entry name says it is false (``false``, ``unsound``, ``cex``,
-``counterexample``, ``wrong``, ``bad``) or that sits under a ``negative`` folder — each must
-be looked at by hand.
+``counterexample``, ``wrong``, ``bad``), that sits under a ``negative`` folder, or that is a
+ModelPlex input (``pre -> <ctrl>(xpost()=x & ...)``, false as a theorem) — each must be looked
+at by hand.
 
 ``--report JSON`` prints the report of a run saved with ``--json`` again (no entry is run).
 
@@ -89,6 +90,9 @@ FILE_CLASSES = (
     ("exercise", re.compile(r"exc\b|exc\.|exercise|_exc|exc_")),
     ("parser tests", re.compile(r"/dev/t/|/parsing/")),
     ("counterexample/false", FALSE_NAME),
+    # ModelPlex's inputs: ``pre -> <ctrl>(xpost()=x & ...)`` is what ModelPlex turns into a
+    # monitor, not a theorem (every post value would have to be reachable: it is false)
+    ("ModelPlex inputs", re.compile(r"modelplex/.*-(mx|ctrl)\.key$")),
     ("games", re.compile(r"game|dlds|wall-e|/games/")),
     ("stability", re.compile(r"/stability/")),
     ("benchmarks", re.compile(r"/benchmarks/")),
@@ -421,7 +425,8 @@ def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
     if main_rows and len(main_rows) != len(rows):
         n = len(main_rows)
         ok = sum(1 for r in main_rows if r["status"].startswith("proved"))
-        print(f"\nnot exercises (files or blanks), counterexamples or parser tests: {ok}/{n} proved "
+        print(f"\nnot exercises (files or blanks), counterexamples, ModelPlex inputs or parser "
+              f"tests: {ok}/{n} proved "
               f"= {100 * ok / n:.1f}%; not proved, by first reason:", file=out)
         for k, v in Counter(r["reason"] for r in main_rows
                             if not r["status"].startswith("proved")).most_common():
@@ -438,14 +443,17 @@ def report(root: Path, rows: list[dict], unread: list[dict], out=None) -> None:
         print(f"\ntime per entry: median {statistics.median(times):.2f} s, "
               f"max {max(times):.2f} s, total {sum(times):.1f} s", file=out)
     alarms = [r for r in rows if r["status"].startswith("proved")
-              and FALSE_NAME.search(Path(r["file"]).name + " " + r["entry"]
-                                    + " " + str(Path(r["file"]).parent))]
+              and (FALSE_NAME.search(Path(r["file"]).name + " " + r["entry"]
+                                     + " " + str(Path(r["file"]).parent))
+                   or file_class(r["file"]) == "ModelPlex inputs")]
     print(f"\nsoundness alarms (proved, but the name says false): {len(alarms)}", file=out)
     for r in alarms:
         print(f"  ALARM  {r['file']} / {r['entry']}  ({r['method']})", file=out)
 
 
-_APART = ("exercise", "counterexample/false", "parser tests")
+#: the classes left out of the "main" figure: not theorems to prove (exercises, false
+#: archives, ModelPlex's monitor inputs) or not models (parser tests)
+_APART = ("exercise", "counterexample/false", "ModelPlex inputs", "parser tests")
 _COLUMNS = ("proved", "open", "over budget", "refuted", "error", "killed", "crash")
 
 

@@ -202,17 +202,38 @@ def test_bench_cpu_seconds_counts_this_process_work():
     assert _used(os.getpid(), 7.5, cpu=False) == 7.5   # without --cpu: the wall clock
 
 
-def test_bench_cpu_budget_kills_by_the_entry_own_time(tmp_path):
-    """With --cpu the budget counts the child's CPU seconds: a budget far below what any
-    verification of a loop with an ODE needs (one clock tick) kills it, and the row says CPU."""
-    import json
+def _spin(*args) -> None:          # a child that works and never answers
+    while True:
+        pass
+
+
+def test_bench_cpu_budget_kills_by_the_entry_own_time(monkeypatch):
+    """With cpu=True the budget counts the child's CPU seconds: a child that only works is
+    killed once it has used the budget, and the row says CPU (the child never answers, so
+    the verdict cannot depend on how fast the machine is)."""
     import sys
 
-    from bench.archives import main
+    import bench.archives as A
     if not sys.platform.startswith("linux"):
         pytest.skip("/proc is Linux's")
-    (tmp_path / "a.kyx").write_text((ARCHIVES / "cars.kyx").read_text())
-    out = tmp_path / "rows.json"
-    assert main([str(tmp_path), "--cpu", "--budget", "0.01", "--json", str(out)]) == 0
-    rows = json.loads(out.read_text())["rows"]
-    assert rows and all(r["status"] == "killed" and "(CPU)" in r["reason"] for r in rows)
+    monkeypatch.setattr(A, "_child", _spin)
+    rows = A.run([(ARCHIVES / "cars.kyx", 0, "x")], 0.05, 5.0, 1, False, cpu=True)
+    assert [r["status"] for r in rows] == ["killed"] and "(CPU)" in rows[0]["reason"]
+
+
+def test_bench_modelplex_inputs_are_apart_and_alarm_when_proved(capsys):
+    """ModelPlex's monitor inputs (pre -> <ctrl>(xpost()=x & ...)) are false as theorems: they
+    are left out of the main figure, and one reported proved raises the soundness alarm."""
+    from bench.archives import file_class, report
+    mx = "/c/casestudies/modelplex/fm11/llc-mx.key"
+    assert file_class(mx) == "ModelPlex inputs"
+    assert file_class("/c/casestudies/modelplex/iccps12/vsl-ctrl.key") == "ModelPlex inputs"
+    assert file_class("/c/casestudies/modelplex/iccps12/vsl.key") == "case studies"
+    rows = [{"status": "proved (auto)", "method": "auto", "reason": "", "seconds": 1.0,
+             "file": mx, "index": 0, "entry": ""},
+            {"status": "proved (auto)", "method": "auto", "reason": "", "seconds": 1.0,
+             "file": "/c/casestudies/modelplex/iccps12/vsl.key", "index": 0, "entry": ""}]
+    report(Path("/c"), rows, [])
+    out = capsys.readouterr().out
+    assert "ModelPlex inputs or parser tests: 1/1 proved" in out
+    assert "soundness alarms (proved, but the name says false): 1" in out and "llc-mx.key" in out
