@@ -200,3 +200,22 @@ def test_forked_children_still_answer():
 def _decide_text(text):
     a = z3bridge.decide(F(text))
     return a.status, a.resources
+
+
+def test_cpu_cap_stops_a_question_whose_work_z3_does_not_count(monkeypatch):
+    """z3 counts little of its work on HARD (about 0.8 million units in 20 s of CPU): without
+    the CPU cap it would run to the wall cap.  A cap far below what HARD needs stops it at the
+    watch's first look, on any machine; the answer says which limit stopped it."""
+    monkeypatch.setattr(z3bridge, "CPU_CAP_FACTOR", 1e-9)
+    a = z3bridge.decide(F(HARD), timeout=1000)
+    assert a.status == "unknown"
+    assert "CPU cap hit" in a.reason and "resource limit reached" not in a.reason
+    assert "wall-clock" not in a.reason
+    assert not z3bridge._cpu_watch._watched          # nothing is left watched
+    monkeypatch.setattr(z3bridge, "CPU_CAP_FACTOR", 2)
+    assert z3bridge.decide(F("x^2 + y^2 >= 2*x*y")).valid    # the next question as ever
+
+
+def test_cpu_cap_is_calibrated_on_the_resource_limit():
+    assert z3bridge.cpu_cap(z3bridge.DEFAULT_RLIMIT) == \
+        z3bridge.CPU_CAP_FACTOR * z3bridge.DEFAULT_RLIMIT / z3bridge.RLIMIT_PER_SECOND == 20

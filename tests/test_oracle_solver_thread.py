@@ -68,7 +68,10 @@ def test_a_one_question_run_makes_one_context_and_no_helper(tmp_path):
     result = run_cli("verify", "-q", "--no-cache", str(f))
     assert result["code"] == 0 and "PROVED" in result["out"]
     assert result["contexts"] == 1
-    assert result["threads"] == ["MainThread"]
+    # no solver helper; the CPU-cap watch (z3bridge._CpuWatch) is started with the first
+    # question, which it must watch too (a thread, no z3 context)
+    assert set(result["threads"]) <= {"MainThread", "z3-cpu-cap"}
+    assert "z3-solvers" not in result["threads"]
 
 
 class _Marked(z3bridge._FreshSolvers):

@@ -18,8 +18,21 @@ the default timeout give the default budget, so a larger ``--timeout`` buys a la
 a smaller one never shrinks it below the calibrated floor.  The wall cap only stops a solver
 that is stuck or a machine overloaded many times over (the 2.9 million units took 19 s on the
 2-core machine at load 17, under a 2 s timeout); an answer stopped by it says "wall-clock cap
-hit" — the one verdict that depends on the machine — one stopped by the budget says "resource
-limit reached".
+hit" — the one verdict that depends on the machine's load — one stopped by the budget says
+"resource limit reached".
+
+z3 does not count all of its work toward the resource limit: in some nonlinear questions
+(nlsat's root isolation with large coefficients) and in questions with quantifiers it counted
+about 1 million units in 47 s of CPU time (measured on a barrier premise of KeYmaera X's
+nonlinear benchmarks, where ordinary questions count millions of units per second).  Such a
+question would run to the wall cap, 250 s at ``--timeout 5``.  So a third limit, a **CPU
+cap** (:func:`cpu_cap`, ``CPU_CAP_FACTOR`` times the time the resource limit is calibrated to
+take: 20 s at the default limit), is kept on the asking thread's own CPU clock by
+:class:`_CpuWatch`, which interrupts z3 past it.  CPU time does not grow with the machine's
+load, so this cap gives the same answer on a quiet and on a loaded machine; it depends only
+on the speed of the processor, and every question the repository's proofs ask uses less than
+a tenth of the resource limit.  An answer stopped by it says "CPU cap hit" and, like the wall
+cap's, is never remembered as the question's answer.
 
 **Determinism.**  Every question is translated to SMT-LIB text once (variables declared in
 order of first occurrence, never in set or hash order) and parsed by z3 into a context of its
@@ -66,6 +79,7 @@ DEFAULT_TIMEOUT = 10.0          # seconds: what --timeout means by default (see 
 DEFAULT_RLIMIT = 30_000_000     # z3 resource units: >= 10x the most any proof here needs (2.9M)
 RLIMIT_PER_SECOND = 3_000_000   # so that the default timeout gives the default rlimit
 CAP_FACTOR = 50                 # the wall-clock cap is this many times the timeout
+CPU_CAP_FACTOR = 2              # z3's CPU cap: this many times what the rlimit is calibrated to take
 
 # interpreted function symbols and their arities: exact z3 terms, never uninterpreted
 INTERPRETED = {"abs": 1, "min": 2, "max": 2}
@@ -85,6 +99,14 @@ def budget(timeout: float) -> tuple[int, float]:
 
 
 _UINT_MAX = 2**32 - 1
+
+
+def cpu_cap(rlimit: int) -> float:
+    """The CPU seconds z3 may spend on a question with resource limit ``rlimit``:
+    ``CPU_CAP_FACTOR`` times what the limit is calibrated to take (``RLIMIT_PER_SECOND``), so
+    20 s at the default limit.  It stops a question in which z3 does not count its work toward
+    the limit (see the module docstring)."""
+    return CPU_CAP_FACTOR * rlimit / RLIMIT_PER_SECOND
 
 
 def _source_digest() -> str:
@@ -675,6 +697,76 @@ class _FreshSolvers:
         self._reset()                    # the helper thread does not exist in the child
 
 
+class _CpuWatch:
+    """Interrupts a z3 question once the thread asking it has used its CPU cap.
+
+    One daemon thread, started with the first question, looks every ``PERIOD`` seconds at the
+    CPU clocks of the threads inside ``solver.check()`` (``time.pthread_getcpuclockid``; where
+    there is none the CPU cap is not kept and the wall cap stays) and calls z3's
+    ``interrupt`` on the context of any past its cap.  z3 then answers ``unknown``
+    ("canceled"), and the question's answer says "CPU cap hit".  After a fork the child starts
+    a watch of its own (the thread does not exist there)."""
+
+    PERIOD = 0.1
+
+    def __init__(self) -> None:
+        self._reset()
+
+    def _reset(self) -> None:
+        self._lock = threading.Lock()
+        self._watched: dict[int, list] = {}      # token -> [clock id, CPU limit, ctx, fired]
+        self._thread: threading.Thread | None = None
+        self._next = 0
+
+    def start(self, ctx, cap: float) -> int | None:
+        """Watch the calling thread's question in ``ctx``; a token for :meth:`stop`."""
+        try:
+            clock = time.pthread_getcpuclockid(threading.get_ident())
+            limit = time.clock_gettime(clock) + cap
+        except (AttributeError, OSError):
+            return None
+        with self._lock:
+            self._next += 1
+            token = self._next
+            self._watched[token] = [clock, limit, ctx, False]
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name="z3-cpu-cap", daemon=True)
+                self._thread.start()
+        return token
+
+    def stop(self, token: int | None) -> bool:
+        """Stop watching; was the question interrupted for its CPU cap?"""
+        if token is None:
+            return False
+        with self._lock:
+            return self._watched.pop(token)[3]
+
+    def _run(self) -> None:
+        while True:
+            time.sleep(self.PERIOD)
+            with self._lock:
+                for w in self._watched.values():
+                    clock, limit, ctx, fired = w
+                    if not fired and time.clock_gettime(clock) > limit:
+                        w[3] = True
+                        ctx.interrupt()
+
+    def before_fork(self) -> None:
+        self._lock.acquire()
+
+    def after_fork_in_parent(self) -> None:
+        self._lock.release()
+
+    def after_fork_in_child(self) -> None:
+        self._reset()
+
+
+_cpu_watch = _CpuWatch()
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(before=_cpu_watch.before_fork,
+                        after_in_parent=_cpu_watch.after_fork_in_parent,
+                        after_in_child=_cpu_watch.after_fork_in_child)
+
 _solvers = _FreshSolvers()
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(before=_solvers.before_fork, after_in_parent=_solvers.after_fork_in_parent,
@@ -704,7 +796,11 @@ def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: flo
         _parse(prepared, query.text)
         # z3 counts steps per context; the budget is counted from the check's start
         before = _resources(solver) if prepared.shared else 0
-        verdict = solver.check()
+        token = _cpu_watch.start(prepared.ctx, cpu_cap(rlimit))
+        try:
+            verdict = solver.check()
+        finally:
+            capped = _cpu_watch.stop(token)
     except z3.Z3Exception as exc:  # e.g. interrupted, or a parser limit
         return OracleAnswer("unknown", time.perf_counter() - start, f"z3 error: {exc}")
     seconds = time.perf_counter() - start
@@ -715,6 +811,10 @@ def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: flo
         why = solver.reason_unknown()
         if "resource" in why or used >= rlimit:
             why = f"resource limit reached (rlimit {rlimit:,} z3 steps; a larger --timeout raises it)"
+        elif capped:
+            why = (f"CPU cap hit ({cpu_cap(rlimit):g} s of z3's CPU time) with {used:,} of "
+                   f"the {rlimit:,} resource units counted: z3 does not count all of its work "
+                   f"in this question; a faster processor or a larger --timeout may answer it")
         elif "timeout" in why or "canceled" in why:
             why = (f"wall-clock cap hit ({cap:g} s) before the resource limit "
                    f"(rlimit {rlimit:,}): the machine is slow or overloaded; this answer "

@@ -279,8 +279,9 @@ def _describe(ans: z3bridge.OracleAnswer) -> str:
 def _machine_dependent(ans: z3bridge.OracleAnswer) -> bool:
     """Might asking again answer otherwise?  Only when the wall-clock cap stopped z3 (the one
     outcome that depends on the machine's load, see :mod:`dl.arith.z3bridge`) or z3 raised
-    an error (e.g. interrupted); the resource limit, an unsupported formula and a checked
-    counterexample are the same every time."""
+    an error (e.g. interrupted); the resource limit, the CPU cap (it depends on the processor,
+    which a session does not change), an unsupported formula and a checked counterexample are
+    the same every time."""
     return ans.status == "unknown" and ("wall-clock cap" in ans.reason
                                         or ans.reason.startswith("z3 error"))
 
