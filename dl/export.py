@@ -197,6 +197,11 @@ def _tactic(node: Node, notes: list[str] | None = None) -> str:
             why = NOT_KEYMAERA_X.get(r, "no KeYmaera X tactic with these premises")
         return _not_keymaera_x(node, notes, why)
     kids = node.children
+    if r == "existsR_assign" and len(kids) == 1 and kids[0].rule in ("assignb", "assignb_eq") \
+            and kids[0].args[:1] == a[:1]:
+        # KeYmaera X's existsR executes the witnessing assignment itself (by substitution, or
+        # as an equation in the antecedent): the step after ours is part of it
+        kids = kids[0].children
     if not kids:
         return text
     if len(kids) == 1:

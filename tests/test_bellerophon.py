@@ -272,12 +272,18 @@ Problem x >= 0 -> [{x' = 2, t' = 1}] x >= 0
 End.
 Tactic "ghost"
   implyR(1) ; discreteGhost("x", "x0", 1) ; dG("{z'=0*z+1}", 1) ; existsR("0", 1) ;
-  assignEquality(1) ; dC("x >= x0 & x0 >= 0", 1) ; <("Use": dW(1) ; QE, "Show": dI(1))
+  dC("x >= x0 & x0 >= 0", 1) ; <("Use": dW(1) ; QE, "Show": dI(1))
 End.
 End.
 '''
+    # existsR of a variable the ODE binds executes the witness's assignment, as KeYmaera X's
+    # does (z = 0 goes to the antecedent), so dC finds the ODE at position 1; a script that
+    # then asks for the assignment again stops there, as it would in KeYmaera X
     r = verify_entry_with_tactic(_entry(text), fallback=False)
     assert r.status == "proved", r.message
+    again = text.replace('existsR("0", 1) ;', 'existsR("0", 1) ; assignEquality(1) ;')
+    r = verify_entry_with_tactic(_entry(again), fallback=False)
+    assert r.status != "proved" and "assignEquality(1)" in r.message
 
 
 # ───────────────────────────── round trip through dl export ─────────────────────────────

@@ -56,7 +56,10 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics):
 
     def t_quant_inst(self, node: Call, g: int) -> list[int]:
         """allL(θ, pos) / existsR(θ, pos); without θ the variable itself.  existsR on a formula
-        whose variable is bound inside (e.g. after dG) keeps the witness as ``[x:=θ]P``."""
+        whose variable is bound inside (e.g. after dG) witnesses it by ``[x:=θ]P`` and, as
+        KeYmaera X's existsR does (its assignb after the cut), executes that assignment:
+        by substitution where admissible, else as the equation ``x=θ`` in the antecedent (the
+        old x renamed), so the script's next step finds ``P`` at the position."""
         other, _ = self.split_args(node)
         kind = Forall if node.name == "allL" else Exists
         side = "L" if node.name == "allL" else "R"
@@ -73,7 +76,12 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics):
             except TacticFailed:
                 if node.name != "existsR":
                     raise
-                return self.apply(g, "existsR_assign", p, t)
+                (h,) = self.apply(g, "existsR_assign", p, t)
+                try:
+                    with self.s.attempt():
+                        return self.apply(h, "assignb", p)
+                except TacticFailed:
+                    return self.apply(h, "assignb_eq", p)
         return self.at_some(node, g, run, side)
 
     def t_cut(self, node: Call, g: int) -> list[int]:
