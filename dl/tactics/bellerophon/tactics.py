@@ -19,13 +19,14 @@ from dl.tactics.bellerophon.syntax import Call, StrArg
 from dl.tactics.bellerophon.tactics_axioms import AXIOM_TACTICS, AxiomTactics
 from dl.tactics.bellerophon.tactics_games import GAME_TACTICS, GameTactics
 from dl.tactics.bellerophon.tactics_kx5 import KX5_TACTICS, KX5Tactics
+from dl.tactics.bellerophon.tactics_stability import STABILITY_TACTICS, StabilityTactics
 from dl.tactics.core import TacticFailed
 
 if TYPE_CHECKING:
     from dl.tactics.bellerophon.interpreter import Interpreter
 
 
-class Tactics(KX5Tactics, GameTactics, AxiomTactics):
+class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
     """The ``t_*`` tactic implementations (mixed into the interpreter)."""
 
     # ── propositional and first-order ──
@@ -894,6 +895,7 @@ _TACTICS.update(AXIOM_TACTICS)
 # the diamond axioms and iterated as the kernel's game rules (sound for systems and games
 # alike) rather than derived by duality from the box rules (tactics_axioms' DIAMOND_RULES)
 _TACTICS.update(GAME_TACTICS)
+_TACTICS.update(STABILITY_TACTICS)              # stabilityCLF, stabilityStateMLF
 _TACTICS.update({
     "closeT": ("t_close_const", "R"),           # KeYmaera X 5's name of closeTrue
     "ODEinv": ("t_ODE", "R"),                    # an ODE invariance proof, our way

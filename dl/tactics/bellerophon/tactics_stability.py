@@ -1,0 +1,354 @@
+"""KeYmaera X's stability tactics for switched systems, as ordinary kernel proofs.
+
+``stabilityCLF("V")`` (one common Lyapunov function) and ``stabilityStateMLF("V1::…::Vn::nil")``
+(one Lyapunov function per mode, in the program's order of its ODEs) prove Lyapunov stability
+of a switched system in KeYmaera X's specification shape::
+
+    ∀ε (ε>0 → ∃δ (δ>0 ∧ ∀x1…∀xn (|x|² < δ² → [α] |x|² < ε²)))
+
+where ``|x|²`` is ``x1^2+…+xn^2`` and α is ``{modes}*`` (state-dependent switching: each mode
+an ODE with its domain Q_i) or ``pre; {switch; modes}*`` (guarded switching: a mode variable
+set by ``pre``, tested as ``?u=M_i`` before mode i's ODE).
+
+KeYmaera X (``SwitchedSystems.scala``) cuts in ``∃w>0 ∀x (|x|²=ε² → V ≥ w)`` and
+``∃δ (0<δ<ε ∧ ∀x (|x|²<δ² → V < w))`` and leaves both to QE, then uses the invariant
+``V<w ∧ |x|²<ε²`` with a differential cut by closure (``dCClosure``).  Quantifier alternation
+is out of z3's reach and we have no closure rule, so we take a witness that is a term in ε:
+for quadratic forms V_i, rational bounds ``a_i|x|² ≤ V_i ≤ b_i|x|²`` (from the eigenvalues,
+computed here and trusted nowhere: every consequence is a kernel goal z3 closes), the level
+``c = a·ε²`` with ``a ≤ min a_i``, and ``δ = r·ε`` with ``r ≤ 1``, ``r² ≤ a / max b_i``.  The
+proof, every step a kernel rule:
+
+* ∀R, →R, ∃R with δ := r·ε, ∧R (``r·ε > 0`` by QE), ∀R for each x_i, →R;
+* the loop invariant ``J ≡ ⋀_i (P_i → V_i < c) ∧ |x|² < ε²`` where P_i is mode i's domain
+  (state-dependent) or its test ``u = M_i`` (guarded); for a common V, ``V < c ∧ |x|² < ε²``;
+  with a ``pre`` program first ``M[]`` to ``[pre]J``;
+* the loop body taken apart by ``[;]``, ``[++]``/∧R, ``[?]``/→R, ``[:=]``, and each ODE of
+  mode i by dC(``V_i < c``) — proved by dI (``V_i' ≤ 0`` on Q_i, and V_i < c at the start from
+  J) — then dW, from which QE proves the postcondition: J itself, whose other conjuncts need
+  ``V_j ≤ V_i`` where the modes meet and ``a_i|x|² ≤ V_i``.
+
+Where a step does not go through (V not a positive definite quadratic form, a V that grows
+along its mode, Lyapunov functions that disagree where modes meet, a program of another
+shape), the tactic fails with the step and its reason; nothing here is trusted.
+``stabilityTimeMLF`` (dwell-time switching) and the ``attractivity*`` tactics are not
+implemented (they stay unsupported).
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import TYPE_CHECKING
+
+from dl.syntax import (
+    And, Assign, AssignAny, Box, Choice, Cmp, Compose, Exists, Forall, Imply, Loop, Number,
+    ODE, Plus, Power, Term, Test, TrueF, Times, Var,
+)
+from dl.tactics.bellerophon.syntax import Call, StrArg
+from dl.tactics.core import TacticFailed
+
+if TYPE_CHECKING:
+    from dl.tactics.bellerophon.interpreter import Interpreter
+
+
+class StabilityTactics:
+    """The tactics of this module (mixed into the interpreter)."""
+
+    def t_stability(self: "Interpreter", node: Call, g: int) -> list[int]:
+        other, _ = self.split_args(node)
+        if len(other) != 1 or not isinstance(other[0], StrArg):
+            raise TacticFailed(f'{node.name} takes one quoted list "V1::…::nil" and a position')
+        arg = other[0]
+        texts = [t.strip() for t in arg.text.split("::")]
+        if node.name == "stabilityCLF":
+            if len(texts) != 1:
+                raise TacticFailed("stabilityCLF takes one Lyapunov function")
+        else:
+            if not texts or texts[-1] != "nil" or len(texts) < 2:
+                raise TacticFailed('stabilityStateMLF takes a list "V1::…::Vn::nil"')
+            texts = texts[:-1]
+        lyaps = [self.term(StrArg(t, arg.line, arg.col), g) for t in texts]
+        common = node.name == "stabilityCLF"
+        return self.at_some(node, g, lambda p: prove_stability(self, g, p, lyaps, common), "R")
+
+
+# ───────────────────────────── the shape of the goal ─────────────────────────────
+
+def _norm_vars(t: Term) -> list[str] | None:
+    """``x1^2+…+xn^2`` (any association) as [x1, …, xn]; None for anything else."""
+    if isinstance(t, Plus):
+        a, b = _norm_vars(t.left), _norm_vars(t.right)
+        return None if a is None or b is None else a + b
+    if isinstance(t, Power) and isinstance(t.left, Var) and t.right == Number(Fraction(2)):
+        return [t.left.name]
+    return None
+
+
+def _square_of(t: Term, name: str) -> bool:
+    return isinstance(t, Power) and t.left == Var(name) and t.right == Number(Fraction(2))
+
+
+def _strip_foralls(f):
+    names = []
+    while isinstance(f, Forall):
+        names.extend(f.names)
+        f = f.body
+    return names, f
+
+
+def _odes(prog) -> list[ODE]:
+    """The ODEs of a program, in its order."""
+    if isinstance(prog, ODE):
+        return [prog]
+    if isinstance(prog, (Compose,)):
+        return _odes(prog.first) + _odes(prog.second)
+    if isinstance(prog, Choice):
+        return _odes(prog.left) + _odes(prog.right)
+    if isinstance(prog, Loop):
+        return _odes(prog.body)
+    return []
+
+
+def _mode_conditions(body, odes: list[ODE]) -> list:
+    """P_i for each ODE: the test ``?u=M`` right before it (guarded switching), else its domain."""
+    tests: dict[int, object] = {}
+
+    def walk(p):
+        if isinstance(p, Compose):
+            if isinstance(p.first, Test) and isinstance(p.second, ODE):
+                for i, o in enumerate(odes):
+                    if o is p.second and i not in tests:
+                        tests[i] = p.first.cond
+            walk(p.first)
+            walk(p.second)
+        elif isinstance(p, Choice):
+            walk(p.left)
+            walk(p.right)
+        elif isinstance(p, Loop):
+            walk(p.body)
+    walk(body)
+    return [tests.get(i, o.domain) for i, o in enumerate(odes)]
+
+
+# ───────────────────────────── bounds (untrusted) ─────────────────────────────
+
+def _quadratic_bounds(v: Term, xs: list[str]) -> tuple[Fraction, Fraction]:
+    """Rationals a, b with a|x|² ≤ V ≤ b|x|² and a > 0, for V a positive definite quadratic
+    form in xs (from its matrix's eigenvalues, with a margin).  Nothing rests on them: the
+    kernel goals built from them are each decided by z3."""
+    import numpy as np
+
+    from dl.arith.sympy_bridge import NotPolynomial, sympy, to_sympy
+    try:
+        e = sympy.expand(to_sympy(v))
+    except NotPolynomial as exc:
+        raise TacticFailed(f"the Lyapunov function {v} is not a polynomial: {exc}") from None
+    syms = [sympy.Symbol(x, real=True) for x in xs]
+    if not e.free_symbols <= set(syms):
+        raise TacticFailed(f"the Lyapunov function {v} mentions "
+                           f"{sorted(str(s) for s in e.free_symbols - set(syms))}, not only "
+                           f"{', '.join(xs)}")
+    try:
+        poly = sympy.Poly(e, *syms)
+    except sympy.PolynomialError as exc:
+        raise TacticFailed(f"the Lyapunov function {v} is not a polynomial: {exc}") from None
+    if not poly.is_homogeneous or poly.total_degree() != 2:
+        raise TacticFailed(f"the Lyapunov function {v} is not a quadratic form in "
+                           f"{', '.join(xs)} (only those are bounded by multiples of |x|²)")
+    n = len(xs)
+    m = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            c = float(e.diff(syms[i]).diff(syms[j])) / 2
+            m[i, j] = c
+    eig = np.linalg.eigvalsh(m)
+    lo, hi = float(eig[0]), float(eig[-1])
+    if not lo > 1e-12:
+        raise TacticFailed(f"the Lyapunov function {v} is not positive definite "
+                           f"(its least eigenvalue is {lo:.3g})")
+    a = Fraction(lo * 0.99).limit_denominator(10 ** 6)
+    if a >= Fraction(lo) or a <= 0:
+        a = Fraction(lo) / 2
+    b = Fraction(hi * 1.01).limit_denominator(10 ** 6)
+    if b <= Fraction(hi):
+        b = Fraction(hi) * 2
+    return a, b
+
+
+def _ratio(a: Fraction, b: Fraction) -> Fraction:
+    """A rational r with 0 < r ≤ 1 and r² ≤ a/b."""
+    q = a / b
+    r = Fraction(min(1.0, float(q) ** 0.5) * 0.99).limit_denominator(10 ** 4)
+    while r * r > q or r > 1 or r <= 0:
+        r = r / 2 if r > 0 else Fraction(1, 2)
+    return r
+
+
+# ───────────────────────────── the proof ─────────────────────────────
+
+def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common: bool) -> list[int]:
+    s = it.s
+    f = s.sequent(g).at(p)
+    if not isinstance(f, Forall):
+        raise TacticFailed(f"position {p} holds {f}, not ∀ε (ε>0 → ∃δ (…))")
+    (g,) = s.apply(g, "allR", p)
+    f = s.sequent(g).at(p)
+    if not (isinstance(f, Imply) and isinstance(f.left, Cmp) and f.left.op == ">"
+            and isinstance(f.left.left, Var) and f.left.right == Number(Fraction(0))
+            and isinstance(f.right, Exists) and len(f.right.names) == 1):
+        raise TacticFailed(f"not the stability specification ∀ε (ε>0 → ∃δ (δ>0 ∧ …)): {f}")
+    eps = f.left.left.name
+    delta = f.right.names[0]
+    body = f.right.body
+    if not (isinstance(body, And) and body.left == Cmp(">", Var(delta), Number(Fraction(0)))):
+        raise TacticFailed(f"not the stability specification (no δ>0 ∧ …): {f.right}")
+    xs, inner = _strip_foralls(body.right)
+    if not (isinstance(inner, Imply) and isinstance(inner.left, Cmp) and inner.left.op == "<"
+            and _square_of(inner.left.right, delta) and isinstance(inner.right, Box)
+            and isinstance(inner.right.body, Cmp) and inner.right.body.op == "<"
+            and _square_of(inner.right.body.right, eps)):
+        raise TacticFailed(f"not the stability specification ∀x (|x|²<δ² → [α]|x|²<ε²): {inner}")
+    norm = inner.left.left
+    cvars = _norm_vars(norm)
+    if cvars is None or inner.right.body.left != norm or sorted(cvars) != sorted(set(cvars)) \
+            or set(cvars) != set(xs):
+        raise TacticFailed(f"the norm {norm} is not the sum of the squares of the quantified "
+                           f"variables {', '.join(xs)}")
+    prog = inner.right.program
+    pre, loop_ = (prog.first, prog.second) if isinstance(prog, Compose) else (None, prog)
+    if not isinstance(loop_, Loop):
+        raise TacticFailed(f"the program is not a loop (or a program then a loop): {prog}")
+    odes = _odes(loop_.body)
+    if not odes:
+        raise TacticFailed("the loop has no ODE")
+    if common:
+        lyaps = [lyaps[0]] * len(odes)
+    elif len(lyaps) != len(odes):
+        raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
+                           f"for each mode's ODE is needed")
+    bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
+    a = min(lo for lo, _ in bounds)
+    b = max(hi for _, hi in bounds)
+    r = _ratio(a, b)
+    e2 = Power(Var(eps), Number(Fraction(2)))
+    level = Times(Number(a), e2)
+    below = [Cmp("<", v, level) for v in lyaps]
+    small = Cmp("<", norm, e2)
+    if common:
+        inv = And(below[0], small)
+    else:
+        conds = _mode_conditions(loop_.body, odes)
+        parts = [Imply(c, v) if not isinstance(c, TrueF) else v for c, v in zip(conds, below)]
+        inv = parts[-1]
+        for q in reversed(parts[:-1]):
+            inv = And(q, inv)
+        inv = And(inv, small)
+    ode_index: dict[ODE, list[int]] = {}
+    for i, o in enumerate(odes):
+        ode_index.setdefault(o, []).append(i)
+    step = _Steps(it, below, ode_index)
+
+    (g,) = s.apply(g, "implyR", p)
+    (g,) = s.apply(g, "existsR", p, Times(Number(r), Var(eps)))
+    pos_goal, g = s.apply(g, "andR", p)
+    step.qe(pos_goal, "δ > 0")
+    while isinstance(s.sequent(g).at(p), Forall):
+        (g,) = s.apply(g, "allR", p)
+    (g,) = s.apply(g, "implyR", p)
+    if pre is not None:
+        (g,) = s.apply(g, "composeb", p)
+        first, g = s.apply(g, "monotone", p, inv)
+        step.program(first, p, "the start (before the loop)")
+        p = len(s.sequent(g).succ)      # M[]'s second premise: J, Γc ⊢ Δc, [loop]post
+    init, ind, post = s.apply(g, "loop", p, inv)
+    step.conclude(init, "the loop invariant at the start")
+    step.program(ind, 1, "the loop step")
+    step.conclude(post, "the postcondition from the loop invariant")
+    return []
+
+
+class _Steps:
+    """The loop body taken apart by the kernel's program rules, each ODE by dC/dI/dW."""
+
+    def __init__(self, it, below, ode_index):
+        self.it, self.s, self.below, self.ode_index = it, it.s, below, ode_index
+
+    def qe(self, h: int, what: str) -> None:
+        if not self.s.qe(h):
+            raise TacticFailed(f"{what}: {self.s.notes.get(h, 'arithmetic failed')}")
+
+    def conclude(self, h: int, what: str) -> None:
+        """A first-order goal: its conjunctions and implications on the right split, each by QE."""
+        s = self.s
+        work = [h]
+        while work:
+            k = work.pop()
+            seq = s.sequent(k)
+            at = next((j + 1 for j, x in enumerate(seq.succ) if isinstance(x, (And, Imply))), None)
+            if at is None:
+                self.qe(k, what)
+            elif isinstance(seq.at(at), And):
+                work.extend(s.apply(k, "andR", at))
+            else:
+                work.extend(s.apply(k, "implyR", at))
+
+    def program(self, h: int, p: int, what: str) -> None:
+        s = self.s
+        f = s.sequent(h).at(p)
+        if not isinstance(f, Box):
+            self.conclude(h, what)
+            return
+        a = f.program
+        if isinstance(a, Compose):
+            (h,) = s.apply(h, "composeb", p)
+            self.program(h, p, what)
+        elif isinstance(a, Choice):
+            (h,) = s.apply(h, "choiceb", p)
+            left, right = s.apply(h, "andR", p)
+            self.program(left, p, what)
+            self.program(right, p, what)
+        elif isinstance(a, Test):
+            (h,) = s.apply(h, "testb", p)
+            (h,) = s.apply(h, "implyR", p)
+            self.program(h, p, what)
+        elif isinstance(a, Assign):
+            try:
+                with s.attempt():
+                    (k,) = s.apply(h, "assignb", p)
+            except TacticFailed:
+                (k,) = s.apply(h, "assignb_eq", p)
+            self.program(k, p, what)
+        elif isinstance(a, AssignAny):
+            (h,) = s.apply(h, "randomb", p)
+            (h,) = s.apply(h, "allR", p)
+            self.program(h, p, what)
+        elif isinstance(a, ODE):
+            self.ode(h, p, a, what)
+        else:
+            raise TacticFailed(f"{what}: cannot take apart {a}")
+
+    def ode(self, h: int, p: int, ode: ODE, what: str) -> None:
+        s = self.s
+        post = s.sequent(h).at(p).body
+        if isinstance(post, Box):
+            raise TacticFailed(f"{what}: a program after the ODE {ode} (only ODEs last in a mode)")
+        reasons = []
+        for i in self.ode_index.get(ode, []):
+            cut = self.below[i]
+            try:
+                with s.attempt():
+                    show, use = s.apply(h, "dC", p, cut)
+                    init, deriv = s.apply(show, "dI", p)
+                    self.qe(init, f"{what}: {cut} at the start of mode {i + 1}")
+                    self.qe(deriv, f"{what}: {cut} is no differential invariant of mode {i + 1} "
+                                   f"(its derivative along the ODE is not ≤ 0 on the domain)")
+                    (w,) = s.apply(use, "dW", p)
+                    self.conclude(w, f"{what}: after mode {i + 1}")
+                    return
+            except TacticFailed as exc:
+                reasons.append(str(exc))
+        raise TacticFailed("; ".join(reasons) or f"{what}: no Lyapunov function for {ode}")
+
+
+STABILITY_TACTICS: dict[str, tuple[str, str]] = {
+    "stabilityCLF": ("t_stability", "R"), "stabilityStateMLF": ("t_stability", "R"),
+}
