@@ -1,0 +1,150 @@
+"""KeYmaera X's stability tactics (stabilityCLF, stabilityStateMLF) over our kernel: true
+switched systems with good Lyapunov functions are proved, and every bad certificate or false
+claim is refused by the kernel (the tactic fails, nothing is proved).  Our own examples,
+written after KeYmaera X's specification shape; none is taken from its archives."""
+import pytest
+
+from dl.parse import parse_formula
+from dl.tactics.bellerophon import run_tactic
+from dl.tactics.bellerophon import tactics_stability
+from dl.tactics.core import ProofSession, TacticFailed
+
+pytestmark = pytest.mark.usefixtures("shared_answers")
+
+
+def spec(xs: list[str], program: str, norm: str | None = None) -> str:
+    """∀ε (ε>0 → ∃δ (δ>0 ∧ ∀x (|x|²<δ² → [program] |x|²<ε²)))."""
+    norm = norm or "+".join(f"{x}^2" for x in xs)
+    alls = " ".join(f"\\forall {x}" for x in xs)
+    return (f"\\forall eps (eps>0 -> \\exists del (del>0 & {alls} "
+            f"({norm} < del^2 -> [{program}] {norm} < eps^2)))")
+
+
+def _run(problem: str, tactic: str) -> ProofSession:
+    s = ProofSession(parse_formula(problem))
+    left = run_tactic(s, s.goals()[0], tactic)
+    assert left == [] and s.proved, (left, s.proved)
+    return s
+
+
+def _refused(problem: str, tactic: str, why: str) -> None:
+    s = ProofSession(parse_formula(problem))
+    with pytest.raises(TacticFailed) as exc:
+        run_tactic(s, s.goals()[0], tactic)
+    assert why in str(exc.value), str(exc.value)
+    assert not s.proved
+
+
+# 1D, two modes, common V
+ONE_D = "{{x'=-x} ++ {x'=-2*x}}*"
+# 1D, state-dependent switching at the origin: V1, V2 meet there (both 0)
+ONE_D_STATE = "{{x'=-x & x>=0} ++ {x'=-3*x & x<=0}}*"
+# 2D, two stable modes sharing V = x^2+y^2
+TWO_D = "{{x'=-x+y, y'=-x-y} ++ {x'=-2*x, y'=-y}}*"
+# 2D, state-dependent: mode 1 (x>=0) decreases 2x²+y², mode 2 (x<=0) decreases x²+y²;
+# both are y² on the switching line x=0
+TWO_D_STATE = "{{x'=-x+y, y'=-2*x-y & x>=0} ++ {x'=-x+y, y'=-x-y & x<=0}}*"
+# the same modes switched by a mode variable m, only on the line x=0
+TWO_D_GUARDED = ("{m:=0; ++ m:=1;} {{?m=0; {?x=0; m:=1; ++ m:=m;} ++ ?m=1; {?x=0; m:=0; ++ m:=m;}} "
+                 "{?m=0; {x'=-x+y, y'=-2*x-y} ++ ?m=1; {x'=-x+y, y'=-x-y}}}*")
+
+
+@pytest.mark.parametrize("xs, program, tactic", [
+    (["x"], ONE_D, 'stabilityCLF("x^2", 1)'),
+    (["x"], ONE_D, 'stabilityCLF("3*x^2")'),
+    (["x"], ONE_D_STATE, 'stabilityStateMLF("x^2::2*x^2::nil", 1)'),
+    (["x", "y"], TWO_D, 'stabilityCLF("x^2+y^2", 1)'),
+    (["x", "y"], TWO_D_STATE, 'stabilityStateMLF("2*x^2+y^2::x^2+y^2::nil", 1)'),
+    (["x", "y"], TWO_D_GUARDED, 'stabilityStateMLF("2*x^2+y^2::x^2+y^2::nil", 1)'),
+    # a centre: V constant along the flow, still Lyapunov stable
+    (["x", "y"], "{{x'=y, y'=-x}}*", 'stabilityCLF("x^2+y^2", 1)'),
+])
+def test_stable_switched_systems_are_proved(xs, program, tactic):
+    _run(spec(xs, program), tactic)
+
+
+def test_the_position_locator_and_a_constant_context():
+    # a parameter a>0 outside the specification reaches the mode's dI step (Γc)
+    problem = "a>0 -> " + spec(["x"], "{{x'=-a*x} ++ {x'=-2*a*x}}*")
+    s = ProofSession(parse_formula(problem))
+    left = run_tactic(s, s.goals()[0], "implyR(1); stabilityCLF(\"x^2\", 'R)")
+    assert left == [] and s.proved
+
+
+def test_a_lyapunov_function_that_grows_along_one_mode():
+    # x'=x is unstable: the claim is false, and V=x^2 is no invariant of that mode
+    _refused(spec(["x"], "{{x'=-x} ++ {x'=x}}*"), 'stabilityCLF("x^2", 1)',
+             "no differential invariant")
+
+
+def test_an_unstable_system_with_a_plausible_v():
+    # a saddle: x²+y² looks like a Lyapunov function, but grows along y
+    _refused(spec(["x", "y"], "{{x'=-x, y'=y}}*"), 'stabilityCLF("x^2+y^2", 1)',
+             "no differential invariant")
+
+
+@pytest.mark.parametrize("v, why", [
+    ("x^2-y^2", "not positive definite"),
+    ("x^2", "not positive definite"),          # semi-definite: zero on the whole y axis
+    ("x^2+y^4", "not a quadratic form"),
+    ("x^2+y^2+z^2", "mentions"),
+])
+def test_lyapunov_functions_that_are_no_quadratic_forms(v, why):
+    _refused(spec(["x", "y"], TWO_D), f'stabilityCLF("{v}", 1)', why)
+
+
+def test_multiple_lyapunov_functions_that_disagree_on_the_switching_line():
+    # each mode decreases its own V (2x²+y² resp. x²+2y²), but on x=0 they are y² and 2y²:
+    # leaving mode 2 at x=0 with x²+2y² < c does not bound 2x²+y² by c
+    program = "{{x'=-x/10+y, y'=-2*x-y/10 & x>=0} ++ {x'=-x/10+2*y, y'=-x-y/10 & x<=0}}*"
+    _refused(spec(["x", "y"], program), 'stabilityStateMLF("2*x^2+y^2::x^2+2*y^2::nil", 1)',
+             "after mode")
+
+
+def test_a_guard_off_the_line_where_the_functions_agree():
+    # switching from mode 2 to mode 1 anywhere (no test) needs 2x²+y² ≤ x²+y²: false off x=0
+    program = ("{m:=0; ++ m:=1;} {{?m=0; {?x=0; m:=1; ++ m:=m;} ++ ?m=1; {m:=0; ++ m:=m;}} "
+               "{?m=0; {x'=-x+y, y'=-2*x-y} ++ ?m=1; {x'=-x+y, y'=-x-y}}}*")
+    _refused(spec(["x", "y"], program), 'stabilityStateMLF("2*x^2+y^2::x^2+y^2::nil", 1)',
+             "mode 1")
+
+
+def test_a_guard_that_only_switches_downhill_is_free():
+    # switching from mode 1 to mode 2 anywhere is fine: x²+y² ≤ 2x²+y² everywhere
+    program = ("{m:=0; ++ m:=1;} {{?m=0; {m:=1; ++ m:=m;} ++ ?m=1; {?x=0; m:=0; ++ m:=m;}} "
+               "{?m=0; {x'=-x+y, y'=-2*x-y} ++ ?m=1; {x'=-x+y, y'=-x-y}}}*")
+    _run(spec(["x", "y"], program), 'stabilityStateMLF("2*x^2+y^2::x^2+y^2::nil", 1)')
+
+
+def test_one_lyapunov_function_per_mode():
+    _refused(spec(["x", "y"], TWO_D_STATE), 'stabilityStateMLF("x^2+y^2::nil", 1)',
+             "one for each mode")
+
+
+@pytest.mark.parametrize("problem", [
+    # ∀δ in place of ∃δ, a post other than |x|²<ε², a norm of other variables
+    "\\forall eps (eps>0 -> \\forall del (del>0 -> \\forall x (x^2 < del^2 -> [{x'=-x}*] x^2 < eps^2)))",
+    "\\forall eps (eps>0 -> \\exists del (del>0 & \\forall x (x^2 < del^2 -> [{x'=-x}*] x^2 < eps)))",
+    "\\forall eps (eps>0 -> \\exists del (del>0 & \\forall x (x^2 < del^2 -> [{x'=-x}*] y^2 < eps^2)))",
+    "\\forall eps (eps>0 -> \\exists del (del>0 & \\forall x (x^2 < del^2 -> [{x'=-x}] x^2 < eps^2)))",
+])
+def test_other_shapes_are_refused(problem):
+    s = ProofSession(parse_formula(problem))
+    with pytest.raises(TacticFailed):
+        run_tactic(s, s.goals()[0], 'stabilityCLF("x^2", 1)')
+    assert not s.proved
+
+
+def test_a_wrong_delta_is_caught_by_the_kernel(monkeypatch):
+    # V = x²+100y² needs δ ≤ ε/10; forcing δ = ε must leave the loop's start unproved
+    monkeypatch.setattr(tactics_stability, "_ratio", lambda a, b: tactics_stability.Fraction(1))
+    _refused(spec(["x", "y"], "{{x'=-x, y'=-y}}*"), 'stabilityCLF("x^2+100*y^2", 1)',
+             "the loop invariant at the start")
+
+
+def test_a_wrong_lower_bound_is_caught_by_the_kernel(monkeypatch):
+    # a level above what V bounds (a = 10 for x²+y²): V < 10ε² does not give |x|² < ε²
+    real = tactics_stability._quadratic_bounds
+    monkeypatch.setattr(tactics_stability, "_quadratic_bounds",
+                        lambda v, xs: (tactics_stability.Fraction(10), real(v, xs)[1] * 10))
+    _refused(spec(["x", "y"], TWO_D), 'stabilityCLF("x^2+y^2", 1)', "after mode")
