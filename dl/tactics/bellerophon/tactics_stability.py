@@ -40,8 +40,8 @@ from fractions import Fraction
 from typing import TYPE_CHECKING
 
 from dl.syntax import (
-    And, Assign, AssignAny, Box, Choice, Cmp, Compose, Exists, Forall, Imply, Loop, Number,
-    ODE, Plus, Power, Term, Test, TrueF, Times, Var,
+    And, Assign, AssignAny, Box, Choice, Cmp, Compose, Divide, Exists, Forall, Imply, Loop,
+    Minus, Not, Number, ODE, Plus, Power, Term, Test, TrueF, Times, Var,
 )
 from dl.tactics.bellerophon.syntax import Call, StrArg
 from dl.tactics.core import TacticFailed
@@ -59,16 +59,17 @@ class StabilityTactics:
             raise TacticFailed(f'{node.name} takes one quoted list "V1::…::nil" and a position')
         arg = other[0]
         texts = [t.strip() for t in arg.text.split("::")]
-        if node.name == "stabilityCLF":
+        if node.name.endswith("CLF"):
             if len(texts) != 1:
-                raise TacticFailed("stabilityCLF takes one Lyapunov function")
+                raise TacticFailed(f"{node.name} takes one Lyapunov function")
         else:
             if not texts or texts[-1] != "nil" or len(texts) < 2:
-                raise TacticFailed('stabilityStateMLF takes a list "V1::…::Vn::nil"')
+                raise TacticFailed(f'{node.name} takes a list "V1::…::Vn::nil"')
             texts = texts[:-1]
         lyaps = [self.term(StrArg(t, arg.line, arg.col), g) for t in texts]
-        common = node.name == "stabilityCLF"
-        return self.at_some(node, g, lambda p: prove_stability(self, g, p, lyaps, common), "R")
+        common = node.name in ("stabilityCLF", "attractivityCLF")
+        prove = prove_attractivity if node.name.startswith("attractivity") else prove_stability
+        return self.at_some(node, g, lambda p: prove(self, g, p, lyaps, common), "R")
 
 
 # ───────────────────────────── the shape of the goal ─────────────────────────────
@@ -213,13 +214,7 @@ def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common
             or set(cvars) != set(xs):
         raise TacticFailed(f"the norm {norm} is not the sum of the squares of the quantified "
                            f"variables {', '.join(xs)}")
-    prog = inner.right.program
-    pre, loop_ = (prog.first, prog.second) if isinstance(prog, Compose) else (None, prog)
-    if not isinstance(loop_, Loop):
-        raise TacticFailed(f"the program is not a loop (or a program then a loop): {prog}")
-    odes = _odes(loop_.body)
-    if not odes:
-        raise TacticFailed("the loop has no ODE")
+    pre, loop_, odes = _system(inner.right.program, cvars)
     if common:
         lyaps = [lyaps[0]] * len(odes)
     elif len(lyaps) != len(odes):
@@ -254,23 +249,225 @@ def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common
     while isinstance(s.sequent(g).at(p), Forall):
         (g,) = s.apply(g, "allR", p)
     (g,) = s.apply(g, "implyR", p)
+    return _loop_proof(s, g, p, pre, loop_, inv, step)
+
+
+def _rate_bound(v: Term, ode: ODE, xs: list[str], i: int) -> Fraction:
+    """A rational λ > 0 with V' ≤ −λ|x|² along mode i (V' a negative definite quadratic form;
+    untrusted like :func:`_quadratic_bounds`: z3 decides what is built from it)."""
+    from dl.arith.sympy_bridge import NotPolynomial, sympy, to_sympy
+    try:
+        e = sympy.expand(to_sympy(v))
+        rhs = {x: to_sympy(t) for x, t in ode.equations}
+    except NotPolynomial as exc:
+        raise TacticFailed(f"mode {i + 1}: {exc}") from None
+    d = sympy.expand(sum(e.diff(sympy.Symbol(x, real=True)) * rhs[x] for x in xs if x in rhs))
+    from dl.arith.sympy_bridge import from_sympy
+    try:
+        lam, _ = _quadratic_bounds(from_sympy(-d), xs)
+        return lam
+    except TacticFailed as exc:
+        why = str(exc)
+    # V' may be negative only on the mode's domain (a cone): the least of −V'/|x|² over the
+    # sampled unit sphere inside the domain, with a margin
+    low = _least_on_domain(-d, xs, ode.domain)
+    if low is None or not low > 1e-9:
+        raise TacticFailed(f"mode {i + 1}: −(V)' of {v} is no positive definite quadratic form"
+                           f" on the mode's domain, so no decrease rate ({why})")
+    return Fraction(low * 0.9).limit_denominator(10 ** 6) or Fraction(low) / 2
+
+
+def _least_on_domain(e, xs: list[str], domain) -> float | None:
+    """The least value of the quadratic form e on the unit sphere's sampled points that
+    satisfy the domain (None when the domain cannot be evaluated or no point satisfies it)."""
+    import numpy as np
+
+    from dl.arith.sympy_bridge import NotPolynomial, sympy, to_sympy
+    from dl.syntax import FalseF, Or
+    syms = [sympy.Symbol(x, real=True) for x in xs]
+    n = len(xs)
+    if n == 2:
+        ang = np.linspace(0.0, 2 * np.pi, 7200, endpoint=False)
+        pts = np.stack([np.cos(ang), np.sin(ang)])
+    else:
+        pts = np.random.default_rng(0).standard_normal((n, 40000))
+        pts = pts / np.linalg.norm(pts, axis=0)
+
+    def holds(f):
+        if isinstance(f, TrueF):
+            return np.ones(pts.shape[1], dtype=bool)
+        if isinstance(f, FalseF):
+            return np.zeros(pts.shape[1], dtype=bool)
+        if isinstance(f, And):
+            return holds(f.left) & holds(f.right)
+        if isinstance(f, Or):
+            return holds(f.left) | holds(f.right)
+        if isinstance(f, Not):
+            return ~holds(f.arg)
+        if isinstance(f, Cmp):
+            expr = to_sympy(f.left) - to_sympy(f.right)
+            if not expr.free_symbols <= set(syms):
+                raise NotPolynomial("a domain with parameters")
+            val = np.broadcast_to(np.asarray(sympy.lambdify(syms, expr, "numpy")(*pts),
+                                             dtype=float), (pts.shape[1],))
+            tol = 1e-12
+            return {">=": val >= -tol, ">": val > tol, "<=": val <= tol, "<": val < -tol,
+                    "=": abs(val) <= tol, "!=": abs(val) > tol}[f.op]
+        raise NotPolynomial(f"cannot sample {f}")
+    try:
+        inside = holds(domain)
+    except (NotPolynomial, TypeError, ValueError):
+        return None
+    if not inside.any():
+        return None
+    vals = np.broadcast_to(np.asarray(sympy.lambdify(syms, e, "numpy")(*pts), dtype=float),
+                           (pts.shape[1],))
+    return float(vals[inside].min())
+
+
+def _system(prog, xs):
+    pre, loop_ = (prog.first, prog.second) if isinstance(prog, Compose) else (None, prog)
+    if not isinstance(loop_, Loop):
+        raise TacticFailed(f"the program is not a loop (or a program then a loop): {prog}")
+    odes = _odes(loop_.body)
+    if not odes:
+        raise TacticFailed("the loop has no ODE")
+    return pre, loop_, odes
+
+
+def prove_attractivity(it: "Interpreter", g: int, p: int, lyaps: list[Term],
+                       common: bool) -> list[int]:
+    """``∀ε (ε>0 → ∀δ (δ>0 → ∃T (T≥0 ∧ ∀x (|x|²<δ² → [t:=0; α](t≥T → |x|²<ε²)))))``, α's
+    ODEs each with the clock ``t'=1``.  With ``a|x|² ≤ V_i ≤ b|x|²`` and ``V_i' ≤ −λ|x|²`` on
+    mode i, the level ``L = a·ε²``, the start bound ``B = b·δ²`` and the rate
+    ``μ = λ·a·ε²/b`` (where V_i ≥ L, |x|² ≥ L/b, so V_i' ≤ −μ): the loop invariant is
+    ``⋀_i (P_i → (V_i ≥ L → V_i < B − μ·t)) ∧ (t ≥ T → |x|² < ε²)`` with ``T = B/μ``; at
+    t ≥ T, V_i ≥ L would give V_i < 0.  Each mode's cut ``V_i ≥ L → V_i < B − μ·t`` is
+    proved by DCC: dI on the runs that stay in V_i ≥ L, and V_i < L, once true, stays (dI
+    with V_i' ≤ 0, under G).  Only box rules: no liveness rule is used or needed."""
+    s = it.s
+    shape = "∀ε (ε>0 → ∀δ (δ>0 → ∃T (T≥0 ∧ ∀x (|x|²<δ² → [t:=0; α](t≥T → |x|²<ε²)))))"
+    names = []
+    for _ in range(2):
+        f = s.sequent(g).at(p)
+        if not isinstance(f, Forall):
+            raise TacticFailed(f"not the attractivity specification {shape}: {f}")
+        (g,) = s.apply(g, "allR", p)
+        f = s.sequent(g).at(p)
+        if not (isinstance(f, Imply) and isinstance(f.left, Cmp) and f.left.op == ">"
+                and isinstance(f.left.left, Var) and f.left.right == Number(Fraction(0))):
+            raise TacticFailed(f"not the attractivity specification {shape}: {f}")
+        names.append(f.left.left.name)
+        (g,) = s.apply(g, "implyR", p)
+    eps, delta = names
+    f = s.sequent(g).at(p)
+    if not (isinstance(f, Exists) and len(f.names) == 1 and isinstance(f.body, And)
+            and f.body.left == Cmp(">=", Var(f.names[0]), Number(Fraction(0)))):
+        raise TacticFailed(f"not the attractivity specification {shape}: {f}")
+    big_t = f.names[0]
+    xs, inner = _strip_foralls(f.body.right)
+    ok = (isinstance(inner, Imply) and isinstance(inner.left, Cmp) and inner.left.op == "<"
+          and _square_of(inner.left.right, delta) and isinstance(inner.right, Box)
+          and isinstance(inner.right.program, Compose)
+          and isinstance(inner.right.program.first, Assign)
+          and inner.right.program.first.term == Number(Fraction(0)))
+    if ok:
+        clock = inner.right.program.first.name
+        post = inner.right.body
+        ok = (isinstance(post, Imply) and post.left == Cmp(">=", Var(clock), Var(big_t))
+              and isinstance(post.right, Cmp) and post.right.op == "<"
+              and _square_of(post.right.right, eps))
+    if not ok:
+        raise TacticFailed(f"not the attractivity specification {shape}: {inner}")
+    norm = inner.left.left
+    cvars = _norm_vars(norm)
+    if cvars is None or post.right.left != norm or sorted(cvars) != sorted(set(cvars)) \
+            or set(cvars) != set(xs):
+        raise TacticFailed(f"the norm {norm} is not the sum of the squares of the quantified "
+                           f"variables {', '.join(xs)}")
+    pre, loop_, odes = _system(inner.right.program.second, cvars)
+    for i, o in enumerate(odes):
+        if dict(o.equations).get(clock) != Number(Fraction(1)):
+            raise TacticFailed(f"mode {i + 1}'s ODE {o} has no clock {clock}'=1")
+    if common:
+        lyaps = [lyaps[0]] * len(odes)
+    elif len(lyaps) != len(odes):
+        raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
+                           f"for each mode's ODE is needed")
+    bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
+    lam = min(_rate_bound(v, o, cvars, i) for i, (v, o) in enumerate(zip(lyaps, odes)))
+    a = min(lo for lo, _ in bounds)
+    b = max(hi for _, hi in bounds)
+    two = Number(Fraction(2))
+    e2, d2 = Power(Var(eps), two), Power(Var(delta), two)
+    level = Times(Number(a), e2)
+    mu = Times(Number(lam * a / b), e2)
+    start = Times(Number(b), d2)
+    t_witness = Times(Number(b * b / (lam * a)), Divide(d2, e2))
+    cuts = [Imply(Cmp(">=", v, level), Cmp("<", v, Minus(start, Times(mu, Var(clock)))))
+            for v in lyaps]
+    late = Imply(Cmp(">=", Var(clock), t_witness), Cmp("<", norm, e2))
+    if common:
+        inv = And(cuts[0], late)
+    else:
+        conds = _mode_conditions(loop_.body, odes)
+        parts = [Imply(c, v) if not isinstance(c, TrueF) else v for c, v in zip(conds, cuts)]
+        inv = late
+        for q in reversed(parts):
+            inv = And(q, inv)
+    ode_index: dict[ODE, list[int]] = {}
+    for i, o in enumerate(odes):
+        ode_index.setdefault(o, []).append(i)
+
+    def mode_proof(show: int, q: int, i: int, what: str) -> None:
+        v = lyaps[i]
+        (h,) = s.apply(show, "DCC", q)
+        stay, below = s.apply(h, "andR", q)
+        init, deriv = s.apply(stay, "dI", q)
+        steps.qe(init, f"{what}: {cuts[i]} at the start of mode {i + 1}")
+        steps.qe(deriv, f"{what}: {v} does not decrease at the rate {mu} in mode {i + 1} "
+                        f"where {v} >= {level}")
+        (k,) = s.apply(below, "godel", q)
+        r = len(s.sequent(k).succ)
+        (k,) = s.apply(k, "implyR", r)
+        m1, m2 = s.apply(k, "monotone", r, Cmp("<", v, level))
+        i1, i2 = s.apply(m1, "dI", r)
+        steps.qe(i1, f"{what}: {v} < {level} at the start of mode {i + 1}")
+        steps.qe(i2, f"{what}: {v} < {level} is no differential invariant of mode {i + 1}")
+        steps.qe(m2, f"{what}: {v} < {level}")
+
+    steps = _Steps(it, cuts, ode_index, mode_proof)
+    (g,) = s.apply(g, "existsR", p, t_witness)
+    nonneg, g = s.apply(g, "andR", p)
+    steps.qe(nonneg, "T >= 0")
+    while isinstance(s.sequent(g).at(p), Forall):
+        (g,) = s.apply(g, "allR", p)
+    (g,) = s.apply(g, "implyR", p)
+    (g,) = s.apply(g, "composeb", p)
+    (g,) = s.apply(g, "assignb_eq", p)
+    return _loop_proof(s, g, p, pre, loop_, inv, steps)
+
+
+def _loop_proof(s, g: int, p: int, pre, loop_, inv, steps) -> list[int]:
+    """``Γ ⊢ [pre; loop]P`` (or ``[loop]P``) by M[] to ``[pre]J`` and loop induction with J."""
     if pre is not None:
         (g,) = s.apply(g, "composeb", p)
         first, g = s.apply(g, "monotone", p, inv)
-        step.program(first, p, "the start (before the loop)")
+        steps.program(first, p, "the start (before the loop)")
         p = len(s.sequent(g).succ)      # M[]'s second premise: J, Γc ⊢ Δc, [loop]post
     init, ind, post = s.apply(g, "loop", p, inv)
-    step.conclude(init, "the loop invariant at the start")
-    step.program(ind, 1, "the loop step")
-    step.conclude(post, "the postcondition from the loop invariant")
+    steps.conclude(init, "the loop invariant at the start")
+    steps.program(ind, 1, "the loop step")
+    steps.conclude(post, "the postcondition from the loop invariant")
     return []
 
 
 class _Steps:
     """The loop body taken apart by the kernel's program rules, each ODE by dC/dI/dW."""
 
-    def __init__(self, it, below, ode_index):
-        self.it, self.s, self.below, self.ode_index = it, it.s, below, ode_index
+    def __init__(self, it, cuts, ode_index, mode_proof=None):
+        self.it, self.s, self.below, self.ode_index = it, it.s, cuts, ode_index
+        self.mode_proof = mode_proof or self.decreasing
 
     def qe(self, h: int, what: str) -> None:
         if not self.s.qe(h):
@@ -337,10 +534,7 @@ class _Steps:
             try:
                 with s.attempt():
                     show, use = s.apply(h, "dC", p, cut)
-                    init, deriv = s.apply(show, "dI", p)
-                    self.qe(init, f"{what}: {cut} at the start of mode {i + 1}")
-                    self.qe(deriv, f"{what}: {cut} is no differential invariant of mode {i + 1} "
-                                   f"(its derivative along the ODE is not ≤ 0 on the domain)")
+                    self.mode_proof(show, p, i, what)
                     (w,) = s.apply(use, "dW", p)
                     self.conclude(w, f"{what}: after mode {i + 1}")
                     return
@@ -348,7 +542,16 @@ class _Steps:
                 reasons.append(str(exc))
         raise TacticFailed("; ".join(reasons) or f"{what}: no Lyapunov function for {ode}")
 
+    def decreasing(self, show: int, p: int, i: int, what: str) -> None:
+        """Γ ⊢ [x'=f&Q] V_i < c by dI: V_i < c at the start (from J), V_i' ≤ 0 on Q."""
+        cut = self.below[i]
+        init, deriv = self.s.apply(show, "dI", p)
+        self.qe(init, f"{what}: {cut} at the start of mode {i + 1}")
+        self.qe(deriv, f"{what}: {cut} is no differential invariant of mode {i + 1} "
+                       f"(its derivative along the ODE is not ≤ 0 on the domain)")
+
 
 STABILITY_TACTICS: dict[str, tuple[str, str]] = {
     "stabilityCLF": ("t_stability", "R"), "stabilityStateMLF": ("t_stability", "R"),
+    "attractivityCLF": ("t_stability", "R"), "attractivityStateMLF": ("t_stability", "R"),
 }
