@@ -148,3 +148,80 @@ def test_a_wrong_lower_bound_is_caught_by_the_kernel(monkeypatch):
     monkeypatch.setattr(tactics_stability, "_quadratic_bounds",
                         lambda v, xs: (tactics_stability.Fraction(10), real(v, xs)[1] * 10))
     _refused(spec(["x", "y"], TWO_D), 'stabilityCLF("x^2+y^2", 1)', "after mode")
+
+
+# ───────────────────────── attractivity: ∀ε ∀δ ∃T, a clock t ─────────────────────────
+
+def attr_spec(xs: list[str], program: str) -> str:
+    """∀ε (ε>0 → ∀δ (δ>0 → ∃T (T≥0 ∧ ∀x (|x|²<δ² → [t:=0; program](t≥T → |x|²<ε²)))))."""
+    norm = "+".join(f"{x}^2" for x in xs)
+    alls = " ".join(f"\\forall {x}" for x in xs)
+    return (f"\\forall eps (eps>0 -> \\forall del (del>0 -> \\exists T (T>=0 & {alls} "
+            f"({norm} < del^2 -> [t:=0; {program}](t>=T -> {norm} < eps^2)))))")
+
+
+CLOCKED_TWO_D_STATE = ("{{t'=1, x'=-x+y, y'=-2*x-y & x>=0} ++ "
+                       "{t'=1, x'=-x+y, y'=-x-y & x<=0}}*")
+CLOCKED_GUARDED = ("{m:=0; ++ m:=1;} {{?m=0; {?x=0; m:=1; ++ m:=m;} ++ ?m=1; {?x=0; m:=0; ++ m:=m;}} "
+                   "{?m=0; {t'=1, x'=-x+y, y'=-2*x-y} ++ ?m=1; {t'=1, x'=-x+y, y'=-x-y}}}*")
+
+
+@pytest.mark.parametrize("xs, program, tactic", [
+    (["x"], "{{t'=1, x'=-x} ++ {t'=1, x'=-2*x}}*", 'attractivityCLF("x^2", 1)'),
+    (["x", "y"], "{{t'=1, x'=-x+y, y'=-x-y} ++ {t'=1, x'=-2*x, y'=-y}}*",
+     'attractivityCLF("x^2+y^2", 1)'),
+    (["x", "y"], CLOCKED_TWO_D_STATE, 'attractivityStateMLF("2*x^2+y^2::x^2+y^2::nil", 1)'),
+    (["x", "y"], CLOCKED_GUARDED, 'attractivityStateMLF("2*x^2+y^2::x^2+y^2::nil", 1)'),
+])
+def test_attractive_switched_systems_are_proved(xs, program, tactic):
+    _run(attr_spec(xs, program), tactic)
+
+
+def test_a_decrease_only_on_the_domain():
+    # along x'=-x, y'=x+y, -(V)' = 2x²-2xy-2y² is negative at x=0, but at least x²/2 on the
+    # cone x >= 2|y| that is the mode's domain: the rate is sampled there, and z3 checks it
+    program = "{{t'=1, x'=-x, y'=x+y & x>=2*y & x>=-2*y} ++ {t'=1, x'=-x, y'=-y}}*"
+    _run(attr_spec(["x", "y"], program), 'attractivityCLF("x^2+y^2", 1)')
+
+
+def test_a_centre_is_stable_but_not_attractive():
+    # V = x²+y² is constant along the rotation: stability holds (proved above), attractivity
+    # is false, and there is no decrease rate
+    _refused(attr_spec(["x", "y"], "{{t'=1, x'=y, y'=-x}}*"), 'attractivityCLF("x^2+y^2", 1)',
+             "no decrease rate")
+
+
+def test_attractivity_of_an_unstable_mode():
+    _refused(attr_spec(["x"], "{{t'=1, x'=-x} ++ {t'=1, x'=x/10}}*"),
+             'attractivityCLF("x^2", 1)', "no decrease rate")
+
+
+def test_attractivity_needs_the_clock():
+    _refused(attr_spec(["x"], "{{t'=1, x'=-x} ++ {x'=-2*x}}*"),
+             'attractivityCLF("x^2", 1)', "no clock")
+
+
+def test_attractivity_with_disagreeing_functions():
+    program = ("{{t'=1, x'=-x/10+y, y'=-2*x-y/10 & x>=0} ++ "
+               "{t'=1, x'=-x/10+2*y, y'=-x-y/10 & x<=0}}*")
+    _refused(attr_spec(["x", "y"], program),
+             'attractivityStateMLF("2*x^2+y^2::x^2+2*y^2::nil", 1)', "after mode")
+
+
+def test_a_wrong_rate_is_caught_by_the_kernel(monkeypatch):
+    # claiming V' ≤ −100|x|² (so a T a hundred times too short) for x'=-x, V=x²
+    monkeypatch.setattr(tactics_stability, "_rate_bound",
+                        lambda v, o, xs, i: tactics_stability.Fraction(100))
+    _refused(attr_spec(["x"], "{{t'=1, x'=-x}}*"), 'attractivityCLF("x^2", 1)',
+             "does not decrease at the rate")
+
+
+def test_the_rate_on_a_cone_is_sampled_only_inside_it():
+    from dl.parse import parse_program, parse_term
+    v = parse_term("x^2+y^2")
+    on_cone = parse_program("{t'=1, x'=-x, y'=x+y & x>=2*y & x>=-2*y}")
+    everywhere = parse_program("{t'=1, x'=-x, y'=x+y}")
+    lam = tactics_stability._rate_bound(v, on_cone, ["x", "y"], 0)
+    assert 0 < lam <= tactics_stability.Fraction(1, 2)
+    with pytest.raises(TacticFailed, match="no decrease rate"):
+        tactics_stability._rate_bound(v, everywhere, ["x", "y"], 0)
