@@ -31,7 +31,11 @@ proof, every step a kernel rule:
 Where a step does not go through (V not a positive definite quadratic form, a V that grows
 along its mode, Lyapunov functions that disagree where modes meet, a program of another
 shape), the tactic fails with the step and its reason; nothing here is trusted.
-``stabilityTimeMLF`` (dwell-time switching) and the ``attractivity*`` tactics are not
+``attractivityCLF``/``attractivityStateMLF`` prove ``∀ε>0 ∀δ>0 ∃T≥0 ∀x (|x|²<δ² →
+[t:=0; α](t≥T → |x|²<ε²))`` the same way, with a decrease rate ``V_i' ≤ −λ|x|²`` (from the
+eigenvalues of −V_i', or the least of −V_i'/|x|² sampled on the unit sphere inside the mode's
+domain) and DCC: see :func:`prove_attractivity`.  Box rules only, no liveness rule.
+``stabilityTimeMLF`` and ``attractivityTimeMLF`` (dwell-time switching) are not
 implemented (they stay unsupported).
 """
 from __future__ import annotations
