@@ -73,7 +73,15 @@ class StabilityTactics:
         lyaps = [self.term(StrArg(t, arg.line, arg.col), g) for t in texts]
         common = node.name in ("stabilityCLF", "attractivityCLF")
         prove = prove_attractivity if node.name.startswith("attractivity") else prove_stability
-        return self.at_some(node, g, lambda p: prove(self, g, p, lyaps, common), "R")
+
+        def run(p):
+            before = set(self.s.goals())
+            prove(self, g, p, lyaps, common)
+            left = self.descendants(before)
+            if left:        # every step closes what it opens; say so if one did not
+                raise TacticFailed(f"{node.name} left {len(left)} goal(s) open")
+            return []
+        return self.at_some(node, g, run, "R")
 
 
 # ───────────────────────────── the shape of the goal ─────────────────────────────
