@@ -225,3 +225,21 @@ def test_the_rate_on_a_cone_is_sampled_only_inside_it():
     assert 0 < lam <= tactics_stability.Fraction(1, 2)
     with pytest.raises(TacticFailed, match="no decrease rate"):
         tactics_stability._rate_bound(v, everywhere, ["x", "y"], 0)
+
+
+def test_names_taken_in_the_context_are_renamed_by_the_kernel():
+    # eps and del are free outside: ∀R takes fresh names, the tactic follows them
+    problem = "eps=5 & del=0 -> " + spec(["x"], ONE_D)
+    s = ProofSession(parse_formula(problem))
+    left = run_tactic(s, s.goals()[0], "implyR(1); stabilityCLF(\"x^2\", 1)")
+    assert left == [] and s.proved
+
+
+def test_three_dimensions_and_cross_terms():
+    # a damped rotation and a decay sharing x²+y²+z²; uniform decays sharing x²+xy+y²+z²
+    program = "{{x'=-x-2*y, y'=2*x-y, z'=-z} ++ {x'=-x, y'=-y, z'=-3*z}}*"
+    _run(spec(["x", "y", "z"], program), 'stabilityCLF("x^2+y^2+z^2", 1)')
+    program = "{{x'=-x, y'=-y, z'=-z} ++ {x'=-2*x, y'=-2*y, z'=-z}}*"
+    _run(spec(["x", "y", "z"], program), 'stabilityCLF("x^2+x*y+y^2+z^2", 1)')
+    _run(attr_spec(["x", "y", "z"], "{{t'=1, x'=-x-2*y, y'=2*x-y, z'=-z}}*"),
+         'attractivityCLF("x^2+y^2+z^2", 1)')
