@@ -243,3 +243,24 @@ def test_three_dimensions_and_cross_terms():
     _run(spec(["x", "y", "z"], program), 'stabilityCLF("x^2+x*y+y^2+z^2", 1)')
     _run(attr_spec(["x", "y", "z"], "{{t'=1, x'=-x-2*y, y'=2*x-y, z'=-z}}*"),
          'attractivityCLF("x^2+y^2+z^2", 1)')
+
+
+ARCHIVE = """ArchiveEntry "switched"
+ProgramVariables Real x; Real y; End.
+Problem {problem} End.
+Tactic "t"
+  stabilityCLF("{v}", 1)
+End.
+End.
+"""
+
+
+@pytest.mark.parametrize("v, proved", [("x^2+y^2", True), ("x^2-y^2", False)])
+def test_an_archive_entry_by_its_own_stability_tactic(tmp_path, v, proved):
+    from dl.verify import verify_file
+    path = tmp_path / "switched.kyx"
+    path.write_text(ARCHIVE.format(problem=spec(["x", "y"], TWO_D), v=v))
+    (r,) = verify_file(path, timeout=5.0, fallback=False).entries
+    assert (r.status == "proved") == proved, r.message
+    if not proved:          # where and why the tactic stopped
+        assert "line 5:3" in r.message and "not positive definite" in r.message, r.message
