@@ -264,3 +264,53 @@ def test_an_archive_entry_by_its_own_stability_tactic(tmp_path, v, proved):
     assert (r.status == "proved") == proved, r.message
     if not proved:          # where and why the tactic stopped
         assert "line 5:3" in r.message and "not positive definite" in r.message, r.message
+
+
+# ───────────────────────── stabilityTimeMLF: dwell times ─────────────────────────
+
+def timed(grow: str, max_dwell: str, decay: str, min_dwell: str) -> str:
+    """Mode 0 may grow V (for at most max_dwell), mode 1 decays it and must be kept for at
+    least min_dwell before going back; the clock t is reset at each switch."""
+    guard = "?true" if min_dwell == "0" else f"?t>={min_dwell}"
+    return ("{{m:=0; ++ m:=1;} t:=0;} "
+            "{{?m=0; {{?true; t:=0;} m:=1; ++ m:=m;} ++ "
+            f"?m=1; {{{{{guard}; t:=0;}} m:=0; ++ m:=m;}}}} "
+            f"{{?m=0; {{t'=1, {grow} & t<={max_dwell}}} ++ ?m=1; {{t'=1, {decay}}}}}}}*")
+
+
+def test_a_growing_mode_kept_short_and_a_decaying_mode_kept_long():
+    # x'=x/2: (x²)' = x² (rate -1, for at most 1/4); x'=-2x: (x²)' = -4x² (rate 4, at least 1/2)
+    _run(spec(["x"], timed("x'=x/2", "1/4", "x'=-2*x", "1/2")),
+         'stabilityTimeMLF("x^2::x^2::nil", "(-1)<=0::4>0::nil", 1)')
+
+
+def test_two_dimensions_with_different_lyapunov_functions_per_mode():
+    program = timed("x'=x/10+y, y'=-x+y/10", "1/5", "x'=-x, y'=-2*y", "1")
+    _run(spec(["x", "y"], program),
+         'stabilityTimeMLF("x^2+y^2::x^2+2*y^2::nil", "(-1/5)<=0::2>0::nil", 1)')
+
+
+def test_switching_back_at_once_is_unstable():
+    # no minimum dwell in the decaying mode: grow, switch, switch back, grow again … the
+    # claim is false, and no levels satisfy the dwell conditions
+    _refused(spec(["x"], timed("x'=x/2", "1/4", "x'=-2*x", "0")),
+             'stabilityTimeMLF("x^2::x^2::nil", "(-1)<=0::4>0::nil", 1)', "dwell times")
+
+
+def test_a_claimed_rate_faster_than_the_mode():
+    # (x²)' = -4x² along x'=-2x: a claimed rate of 8 is caught by dI
+    _refused(spec(["x"], timed("x'=x/2", "1/4", "x'=-2*x", "1/2")),
+             'stabilityTimeMLF("x^2::x^2::nil", "(-1)<=0::8>0::nil", 1)',
+             "no differential invariant")
+
+
+def test_a_growing_mode_without_a_maximum_dwell_time():
+    program = timed("x'=x/2", "1/4", "x'=-2*x", "1/2").replace(" & t<=1/4", "")
+    _refused(spec(["x"], program), 'stabilityTimeMLF("x^2::x^2::nil", "(-1)<=0::4>0::nil", 1)',
+             "no maximum")
+
+
+@pytest.mark.parametrize("rates", ['"1>0::nil"', '"x>0::4>0::nil"', '"(-1)>0::4>0::nil"'])
+def test_rates_that_are_no_list_of_numbers(rates):
+    _refused(spec(["x"], timed("x'=x/2", "1/4", "x'=-2*x", "1/2")),
+             f'stabilityTimeMLF("x^2::x^2::nil", {rates}, 1)', "rate")

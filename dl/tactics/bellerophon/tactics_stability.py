@@ -59,6 +59,13 @@ class StabilityTactics:
 
     def t_stability(self: "Interpreter", node: Call, g: int) -> list[int]:
         other, _ = self.split_args(node)
+        rates = None
+        if node.name == "stabilityTimeMLF":
+            if len(other) != 2 or not all(isinstance(a, StrArg) for a in other):
+                raise TacticFailed('stabilityTimeMLF takes "V1::…::nil", "λ1>0::…::nil" and a '
+                                   'position')
+            rates = _rates(other[1])
+            other = other[:1]
         if len(other) != 1 or not isinstance(other[0], StrArg):
             raise TacticFailed(f'{node.name} takes one quoted list "V1::…::nil" and a position')
         arg = other[0]
@@ -76,12 +83,41 @@ class StabilityTactics:
 
         def run(p):
             before = set(self.s.goals())
-            prove(self, g, p, lyaps, common)
+            if rates is not None:
+                prove_stability(self, g, p, lyaps, False, rates)
+            else:
+                prove(self, g, p, lyaps, common)
             left = self.descendants(before)
             if left:        # every step closes what it opens; say so if one did not
                 raise TacticFailed(f"{node.name} left {len(left)} goal(s) open")
             return []
         return self.at_some(node, g, run, "R")
+
+
+def _rates(arg: StrArg) -> list[Fraction]:
+    """``"λ1>0::λ2<=0::nil"``: the rates λ_i (numbers) of ``V_i' ≤ −λ_i·V_i``."""
+    from dl.parse import ParseError, parse_formula
+    texts = [t.strip() for t in arg.text.split("::")]
+    if not texts or texts[-1] != "nil":
+        raise TacticFailed(f'the rates {arg} are no list "λ1>0::…::nil"')
+    out = []
+    for t in texts[:-1]:
+        try:
+            f = parse_formula(t)
+        except ParseError as exc:
+            raise TacticFailed(f"the rate {t}: {exc.message}") from None
+        ok = isinstance(f, Cmp) and f.right == Number(Fraction(0)) and (
+            (f.op == ">" and _number(f.left) is not None and _number(f.left) > 0)
+            or (f.op == "<=" and _number(f.left) is not None and _number(f.left) <= 0))
+        if not ok:
+            raise TacticFailed(f"the rate {t} is not a number λ with λ>0 or λ<=0 as stated")
+        out.append(_number(f.left))
+    return out
+
+
+def _number(t) -> Fraction | None:
+    from dl.tactics.bellerophon.tactics_stability_timed import _constant
+    return _constant(t)
 
 
 # ───────────────────────────── the shape of the goal ─────────────────────────────
@@ -198,7 +234,8 @@ def _ratio(a: Fraction, b: Fraction) -> Fraction:
 
 # ───────────────────────────── the proof ─────────────────────────────
 
-def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common: bool) -> list[int]:
+def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common: bool,
+                    rates: list[Fraction] | None = None) -> list[int]:
     s = it.s
     f = s.sequent(g).at(p)
     if not isinstance(f, Forall):
@@ -233,6 +270,17 @@ def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common
         raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
                            f"for each mode's ODE is needed")
     bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
+    ode_index: dict[ODE, list[int]] = {}
+    for i, o in enumerate(odes):
+        ode_index.setdefault(o, []).append(i)
+    if rates is not None:
+        from dl.tactics.bellerophon.tactics_stability_timed import timed_design, timed_mode_proof
+        if len(rates) != len(lyaps):
+            raise TacticFailed(f"{len(rates)} rate(s) for {len(lyaps)} Lyapunov function(s)")
+        r, inv, cuts, clock = timed_design(loop_, odes, lyaps, rates, bounds, cvars, norm, eps)
+        step = _Steps(it, cuts, ode_index)
+        step.mode_proof = timed_mode_proof(step, clock)
+        return _delta_then_loop(s, g, p, r, eps, pre, loop_, inv, step)
     a = min(lo for lo, _ in bounds)
     b = max(hi for _, hi in bounds)
     r = _ratio(a, b)
@@ -249,11 +297,12 @@ def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common
         for q in reversed(parts[:-1]):
             inv = And(q, inv)
         inv = And(inv, small)
-    ode_index: dict[ODE, list[int]] = {}
-    for i, o in enumerate(odes):
-        ode_index.setdefault(o, []).append(i)
     step = _Steps(it, below, ode_index)
+    return _delta_then_loop(s, g, p, r, eps, pre, loop_, inv, step)
 
+
+def _delta_then_loop(s, g, p, r, eps, pre, loop_, inv, step) -> list[int]:
+    """→R, ∃R with δ := r·ε, ∧R (r·ε > 0 by QE), ∀R, →R, then the loop with invariant J."""
     (g,) = s.apply(g, "implyR", p)
     (g,) = s.apply(g, "existsR", p, Times(Number(r), Var(eps)))
     pos_goal, g = s.apply(g, "andR", p)
@@ -565,5 +614,6 @@ class _Steps:
 
 STABILITY_TACTICS: dict[str, tuple[str, str]] = {
     "stabilityCLF": ("t_stability", "R"), "stabilityStateMLF": ("t_stability", "R"),
+    "stabilityTimeMLF": ("t_stability", "R"),
     "attractivityCLF": ("t_stability", "R"), "attractivityStateMLF": ("t_stability", "R"),
 }
