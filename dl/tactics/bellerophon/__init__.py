@@ -4,7 +4,8 @@ The package, by what each part does: :mod:`.syntax` (the tactic tree), :mod:`.re
 (tactic text to tree), :mod:`.positions` (KeYmaera X's sequent order), :mod:`.tactics` (the
 table of tactics we run; KeYmaera X 5's in :mod:`.tactics_kx5`, the axiom-shaped ones —
 ``useAt``, ``DW``, the diamond rules, … — in :mod:`.tactics_axioms`, the stability project's
-``stabilityCLF``/``stabilityStateMLF``/``attractivity…`` in :mod:`.tactics_stability`), :mod:`.kx_naming`
+``stabilityCLF``/``stabilityStateMLF``/``attractivity…`` in :mod:`.tactics_stability`, dwell times
+in :mod:`.tactics_stability_timed`), :mod:`.kx_naming`
 (KeYmaera X's names after ∀R/∃L), :mod:`.interpreter` (running a tree on a goal),
 :mod:`.subpositions` (tactics at positions inside a formula).  Three layers:
 

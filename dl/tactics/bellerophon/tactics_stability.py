@@ -35,8 +35,9 @@ shape), the tactic fails with the step and its reason; nothing here is trusted.
 [t:=0; α](t≥T → |x|²<ε²))`` the same way, with a decrease rate ``V_i' ≤ −λ|x|²`` (from the
 eigenvalues of −V_i', or the least of −V_i'/|x|² sampled on the unit sphere inside the mode's
 domain) and DCC: see :func:`prove_attractivity`.  Box rules only, no liveness rule.
-``stabilityTimeMLF`` and ``attractivityTimeMLF`` (dwell-time switching) are not
-implemented (they stay unsupported).
+``stabilityTimeMLF`` (dwell-time switching): :mod:`.tactics_stability_timed`.
+``attractivityTimeMLF`` is not implemented (it stays unsupported): its decay is only on
+average over a dwell cycle, which a level-and-rate invariant as above does not capture.
 """
 from __future__ import annotations
 

@@ -190,9 +190,11 @@ def timed_design(loop_, odes, lyaps, rates, bounds, xs, norm, eps):
     else:
         raise TacticFailed(why)
     scale = min(bounds[i][0] * gmin[i] / levels[i] for i in range(m))
+    exact = scale
     scale = Fraction(float(scale) * 0.99).limit_denominator(10 ** 6)
+    if not 0 < scale <= exact:
+        scale = exact
     kappa = [scale * c for c in levels]
-    assert all(kappa[i] <= bounds[i][0] * gmin[i] for i in range(m))
     q = min(kappa[i] / bounds[i][1] for i in range(m))
     r = Fraction(min(1.0, float(q) ** 0.5) * 0.99).limit_denominator(10 ** 4)
     while r * r > q or r > 1:
