@@ -152,12 +152,12 @@ def test_a_wrong_lower_bound_is_caught_by_the_kernel(monkeypatch):
 
 # ───────────────────────── attractivity: ∀ε ∀δ ∃T, a clock t ─────────────────────────
 
-def attr_spec(xs: list[str], program: str) -> str:
+def attr_spec(xs: list[str], program: str, clock: str = "t") -> str:
     """∀ε (ε>0 → ∀δ (δ>0 → ∃T (T≥0 ∧ ∀x (|x|²<δ² → [t:=0; program](t≥T → |x|²<ε²)))))."""
     norm = "+".join(f"{x}^2" for x in xs)
     alls = " ".join(f"\\forall {x}" for x in xs)
     return (f"\\forall eps (eps>0 -> \\forall del (del>0 -> \\exists T (T>=0 & {alls} "
-            f"({norm} < del^2 -> [t:=0; {program}](t>=T -> {norm} < eps^2)))))")
+            f"({norm} < del^2 -> [{clock}:=0; {program}]({clock}>=T -> {norm} < eps^2)))))")
 
 
 CLOCKED_TWO_D_STATE = ("{{t'=1, x'=-x+y, y'=-2*x-y & x>=0} ++ "
@@ -268,14 +268,15 @@ def test_an_archive_entry_by_its_own_stability_tactic(tmp_path, v, proved):
 
 # ───────────────────────── stabilityTimeMLF: dwell times ─────────────────────────
 
-def timed(grow: str, max_dwell: str, decay: str, min_dwell: str) -> str:
+def timed(grow: str, max_dwell: str, decay: str, min_dwell: str, clock: str = "") -> str:
     """Mode 0 may grow V (for at most max_dwell), mode 1 decays it and must be kept for at
     least min_dwell before going back; the clock t is reset at each switch."""
     guard = "?true" if min_dwell == "0" else f"?t>={min_dwell}"
     return ("{{m:=0; ++ m:=1;} t:=0;} "
             "{{?m=0; {{?true; t:=0;} m:=1; ++ m:=m;} ++ "
             f"?m=1; {{{{{guard}; t:=0;}} m:=0; ++ m:=m;}}}} "
-            f"{{?m=0; {{t'=1, {grow} & t<={max_dwell}}} ++ ?m=1; {{t'=1, {decay}}}}}}}*")
+            f"{{?m=0; {{{clock}t'=1, {grow} & t<={max_dwell}}} ++ "
+            f"?m=1; {{{clock}t'=1, {decay}}}}}}}*")
 
 
 def test_a_growing_mode_kept_short_and_a_decaying_mode_kept_long():
@@ -314,3 +315,19 @@ def test_a_growing_mode_without_a_maximum_dwell_time():
 def test_rates_that_are_no_list_of_numbers(rates):
     _refused(spec(["x"], timed("x'=x/2", "1/4", "x'=-2*x", "1/2")),
              f'stabilityTimeMLF("x^2::x^2::nil", {rates}, 1)', "rate")
+
+
+def test_attractivity_with_dwell_times():
+    program = timed("x'=x/2", "1/4", "x'=-2*x", "1/2", clock="c'=1, ")
+    _run(attr_spec(["x"], program, clock="c"),
+         'attractivityTimeMLF("x^2::x^2::nil", "(-1)<=0::4>0::nil", "1/100", 1)')
+
+
+@pytest.mark.parametrize("min_dwell, rates, why", [
+    ("0", '"(-1)<=0::4>0::nil"', "dwell times"),                  # false: switch back at once
+    ("1/2", '"(-1)<=0::8>0::nil"', "does not decrease"),          # a rate faster than x'=-2x
+])
+def test_attractivity_with_dwell_times_refused(min_dwell, rates, why):
+    program = timed("x'=x/2", "1/4", "x'=-2*x", min_dwell, clock="c'=1, ")
+    _refused(attr_spec(["x"], program, clock="c"),
+             f'attractivityTimeMLF("x^2::x^2::nil", {rates}, 1)', why)

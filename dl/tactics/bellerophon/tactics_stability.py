@@ -35,9 +35,10 @@ shape), the tactic fails with the step and its reason; nothing here is trusted.
 [t:=0; α](t≥T → |x|²<ε²))`` the same way, with a decrease rate ``V_i' ≤ −λ|x|²`` (from the
 eigenvalues of −V_i', or the least of −V_i'/|x|² sampled on the unit sphere inside the mode's
 domain) and DCC: see :func:`prove_attractivity`.  Box rules only, no liveness rule.
-``stabilityTimeMLF`` (dwell-time switching): :mod:`.tactics_stability_timed`.
-``attractivityTimeMLF`` is not implemented (it stays unsupported): its decay is only on
-average over a dwell cycle, which a level-and-rate invariant as above does not capture.
+``stabilityTimeMLF`` and ``attractivityTimeMLF`` (dwell-time switching):
+:mod:`.tactics_stability_timed` (for attractivity the claimed rates are used with a slack, so
+that the weighted ``V_i·g_i(t)`` decays at a uniform rate; KeYmaera X's third argument, its
+own decay rate, is not needed and is ignored).
 """
 from __future__ import annotations
 
@@ -61,9 +62,11 @@ class StabilityTactics:
     def t_stability(self: "Interpreter", node: Call, g: int) -> list[int]:
         other, _ = self.split_args(node)
         rates = None
-        if node.name == "stabilityTimeMLF":
+        if node.name.endswith("TimeMLF"):
+            if node.name == "attractivityTimeMLF" and len(other) == 3:
+                other = other[:2]       # KeYmaera X's decay-rate argument: we find our own
             if len(other) != 2 or not all(isinstance(a, StrArg) for a in other):
-                raise TacticFailed('stabilityTimeMLF takes "V1::…::nil", "λ1>0::…::nil" and a '
+                raise TacticFailed(f'{node.name} takes "V1::…::nil", "λ1>0::…::nil" and a '
                                    'position')
             rates = _rates(other[1])
             other = other[:1]
@@ -85,7 +88,7 @@ class StabilityTactics:
         def run(p):
             before = set(self.s.goals())
             if rates is not None:
-                prove_stability(self, g, p, lyaps, False, rates)
+                prove(self, g, p, lyaps, False, rates)
             else:
                 prove(self, g, p, lyaps, common)
             left = self.descendants(before)
@@ -398,7 +401,7 @@ def _system(prog, xs):
 
 
 def prove_attractivity(it: "Interpreter", g: int, p: int, lyaps: list[Term],
-                       common: bool) -> list[int]:
+                       common: bool, rates: list[Fraction] | None = None) -> list[int]:
     """``∀ε (ε>0 → ∀δ (δ>0 → ∃T (T≥0 ∧ ∀x (|x|²<δ² → [t:=0; α](t≥T → |x|²<ε²)))))``, α's
     ODEs each with the clock ``t'=1``.  With ``a|x|² ≤ V_i ≤ b|x|²`` and ``V_i' ≤ −λ|x|²`` on
     mode i, the level ``L = a·ε²``, the start bound ``B = b·δ²`` and the rate
@@ -457,6 +460,18 @@ def prove_attractivity(it: "Interpreter", g: int, p: int, lyaps: list[Term],
         raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
                            f"for each mode's ODE is needed")
     bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
+    ode_index: dict[ODE, list[int]] = {}
+    for i, o in enumerate(odes):
+        ode_index.setdefault(o, []).append(i)
+    if rates is not None:
+        from dl.tactics.bellerophon.tactics_stability_timed import timed_attractivity
+        if len(rates) != len(lyaps):
+            raise TacticFailed(f"{len(rates)} rate(s) for {len(lyaps)} Lyapunov function(s)")
+        t_witness, inv, cuts, mode_proof_of = timed_attractivity(
+            loop_, odes, lyaps, rates, bounds, cvars, norm, eps, delta, clock)
+        steps = _Steps(it, cuts, ode_index)
+        steps.mode_proof = mode_proof_of(steps)
+        return _attractivity_tail(s, g, p, t_witness, pre, loop_, inv, steps)
     lam = min(_rate_bound(v, o, cvars, i) for i, (v, o) in enumerate(zip(lyaps, odes)))
     a = min(lo for lo, _ in bounds)
     b = max(hi for _, hi in bounds)
@@ -477,9 +492,6 @@ def prove_attractivity(it: "Interpreter", g: int, p: int, lyaps: list[Term],
         inv = late
         for q in reversed(parts):
             inv = And(q, inv)
-    ode_index: dict[ODE, list[int]] = {}
-    for i, o in enumerate(odes):
-        ode_index.setdefault(o, []).append(i)
 
     def mode_proof(show: int, q: int, i: int, what: str) -> None:
         v = lyaps[i]
@@ -499,6 +511,11 @@ def prove_attractivity(it: "Interpreter", g: int, p: int, lyaps: list[Term],
         steps.qe(m2, f"{what}: {v} < {level}")
 
     steps = _Steps(it, cuts, ode_index, mode_proof)
+    return _attractivity_tail(s, g, p, t_witness, pre, loop_, inv, steps)
+
+
+def _attractivity_tail(s, g, p, t_witness, pre, loop_, inv, steps) -> list[int]:
+    """∃R with T := the witness, ∧R (T ≥ 0 by QE), ∀R, →R, [t:=0] as an equation, the loop."""
     (g,) = s.apply(g, "existsR", p, t_witness)
     nonneg, g = s.apply(g, "andR", p)
     steps.qe(nonneg, "T >= 0")
@@ -617,4 +634,5 @@ STABILITY_TACTICS: dict[str, tuple[str, str]] = {
     "stabilityCLF": ("t_stability", "R"), "stabilityStateMLF": ("t_stability", "R"),
     "stabilityTimeMLF": ("t_stability", "R"),
     "attractivityCLF": ("t_stability", "R"), "attractivityStateMLF": ("t_stability", "R"),
+    "attractivityTimeMLF": ("t_stability", "R"),
 }

@@ -27,7 +27,8 @@ from fractions import Fraction
 from math import factorial
 
 from dl.syntax import (
-    And, Cmp, Compose, Choice, Imply, Loop, Minus, Number, ODE, Plus, Power, Test, Times, Var,
+    And, Cmp, Compose, Choice, Divide, Imply, Loop, Minus, Number, ODE, Plus, Power, Test, Times,
+    Var,
 )
 from dl.tactics.core import TacticFailed
 
@@ -36,10 +37,10 @@ def _num(x) -> Number:
     return Number(Fraction(x))
 
 
-def _clock(odes: list[ODE]) -> str:
+def _clock(odes: list[ODE], exclude=()) -> str:
     common = None
     for o in odes:
-        ones = {x for x, t in o.equations if t == _num(1)}
+        ones = {x for x, t in o.equations if t == _num(1) and x not in exclude}
         common = ones if common is None else common & ones
     if not common or len(common) != 1:
         raise TacticFailed("time-dependent switching needs one clock t'=1 in every mode, "
@@ -153,9 +154,18 @@ def _matrix(v, xs):
     return np.array([[float(e.diff(a).diff(b)) / 2 for b in syms] for a in syms])
 
 
-def timed_design(loop_, odes, lyaps, rates, bounds, xs, norm, eps):
-    """(r, J, cuts, clock): δ = r·ε, the loop invariant J and each mode's differential cut."""
-    t = _clock(odes)
+class _Plan:
+    """What the dwell-time analysis found: the clock, each mode's test, maximum dwell time,
+    factor g_i and level C_i (C_j ≥ μ_ij·C_i/h_i), the least of g_i, and the slack rate σ."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+def timed_levels(loop_, odes, lyaps, rates, xs, exclude=(), slack=Fraction(0)) -> _Plan:
+    """With ``slack`` θ > 0 each factor uses a rate θ-worse than the claimed one (λ(1−θ) for a
+    decaying mode, λ(1+θ)−θ otherwise), so that V_i·g_i(t) decays at the rate σ > 0."""
+    t = _clock(odes, exclude)
     from dl.tactics.bellerophon.tactics_stability import _mode_conditions
     conds = _mode_conditions(loop_.body, odes)
     for i, c in enumerate(conds):
@@ -166,20 +176,20 @@ def timed_design(loop_, odes, lyaps, rates, bounds, xs, norm, eps):
     m = len(odes)
     dwell = [_max_dwell(o, t) for o in odes]
     tau = [_min_dwell(loop_.body, c, t) for c in conds]
+    used = [lam * (1 - slack) if lam > 0 else lam * (1 + slack) - slack for lam in rates]
     for i in range(m):
-        if rates[i] < 0 and dwell[i] is None:
+        if used[i] < 0 and dwell[i] is None:
             raise TacticFailed(f"mode {i + 1} may grow V (rate {rates[i]}) but has no maximum "
                                f"dwell time {t} <= D in its domain")
     mu = [[_ratio_bound(lyaps[i], lyaps[j], xs) if i != j else Fraction(1) for j in range(m)]
           for i in range(m)]
-    why = "no degree of the Taylor factors up to 8 makes the dwell times suffice"
     for n in range(1, 9):
         factors = []
         for i in range(m):
             ni = n
-            if rates[i] < 0:
-                ni = max(n, int(-rates[i] * dwell[i]) + 1)
-            factors.append(_Factor(rates[i], ni, dwell[i], t))
+            if used[i] < 0:
+                ni = max(n, int(-used[i] * dwell[i]) + 1)
+            factors.append(_Factor(used[i], ni, dwell[i], t))
         h = [f.at(tau[i]) if f.lam >= 0 else f.at(dwell[i]) for i, f in enumerate(factors)]
         gmin = [Fraction(1) if f.lam >= 0 else f.at(dwell[i]) for i, f in enumerate(factors)]
         if any(x <= 0 for x in h + gmin):
@@ -188,7 +198,19 @@ def timed_design(loop_, odes, lyaps, rates, bounds, xs, norm, eps):
         if levels is not None:
             break
     else:
-        raise TacticFailed(why)
+        raise TacticFailed("no degree of the Taylor factors up to 8 makes the dwell times "
+                           "suffice")
+    sigma = min(rates[i] - used[i] for i in range(m))
+    return _Plan(t=t, conds=conds, dwell=dwell, used=used, factors=factors, levels=levels,
+                 gmin=gmin, sigma=sigma)
+
+
+def timed_design(loop_, odes, lyaps, rates, bounds, xs, norm, eps):
+    """(r, J, cuts, clock): δ = r·ε, the loop invariant J and each mode's differential cut."""
+    plan = timed_levels(loop_, odes, lyaps, rates, xs)
+    t, conds, dwell, factors, levels, gmin = (plan.t, plan.conds, plan.dwell, plan.factors,
+                                              plan.levels, plan.gmin)
+    m = len(odes)
     scale = min(bounds[i][0] * gmin[i] / levels[i] for i in range(m))
     exact = scale
     scale = Fraction(float(scale) * 0.99).limit_denominator(10 ** 6)
@@ -205,7 +227,8 @@ def timed_design(loop_, odes, lyaps, rates, bounds, xs, norm, eps):
                 Cmp("<", Times(lyaps[i], factors[i].term), Times(_num(kappa[i]), e2)))
             for i in range(m)]
     parts = [Imply(conds[i], cuts[i].right) for i in range(m)]
-    parts += [Imply(conds[i], Cmp("<=", tv, _num(dwell[i]))) for i in range(m) if rates[i] < 0]
+    parts += [Imply(conds[i], Cmp("<=", tv, _num(dwell[i]))) for i in range(m)
+              if plan.used[i] < 0]
     inv = And(Cmp(">=", tv, _num(0)), Cmp("<", norm, e2))
     for q_ in reversed(parts):
         inv = And(q_, inv)
@@ -249,3 +272,79 @@ def timed_mode_proof(steps, t: str):
                     f"rate or the Lyapunov function is wrong)")
     return run
 
+
+
+def timed_attractivity(loop_, odes, lyaps, rates, bounds, xs, norm, eps, delta, clock):
+    """(T, J, cuts, mode proof) for ``attractivityTimeMLF``.  With a slack θ in the rates,
+    ``W_i = V_i·g_i(t)/C_i`` decays at the rate σ along every mode and does not grow at a
+    switch; with ``L = s·ε²`` (W_i < L gives |x|² < ε²), the start bound ``B·δ²`` and
+    ``μ = σ·L``, the invariant is ``⋀_i (u=M_i → (W_i ≥ L → W_i < B·δ² − μ·t_)) ∧ … ∧
+    (t_ ≥ T → |x|² < ε²)`` with ``T = B·δ²/μ``; each mode's cut by DCC as for
+    ``attractivityStateMLF``."""
+    reasons = []
+    for theta in (Fraction(1, 2), Fraction(1, 4), Fraction(1, 10), Fraction(1, 20)):
+        try:
+            plan = timed_levels(loop_, odes, lyaps, rates, xs, exclude={clock}, slack=theta)
+            break
+        except TacticFailed as exc:
+            reasons.append(str(exc))
+    else:
+        raise TacticFailed(reasons[-1])
+    m = len(odes)
+    t, conds, factors, c = plan.t, plan.conds, plan.factors, plan.levels
+    s_exact = min(bounds[i][0] * plan.gmin[i] / c[i] for i in range(m))
+    s_ = Fraction(float(s_exact) * 0.99).limit_denominator(10 ** 6)
+    if not 0 < s_ <= s_exact:
+        s_ = s_exact
+    b_exact = max(bounds[i][1] / c[i] for i in range(m))
+    b_ = Fraction(float(b_exact) * 1.01).limit_denominator(10 ** 6)
+    if b_ < b_exact:
+        b_ = b_exact
+    sigma = plan.sigma
+    e2, d2 = Power(Var(eps), _num(2)), Power(Var(delta), _num(2))
+    tv, clk = Var(t), Var(clock)
+    t_witness = Times(_num(b_ / (sigma * s_)), Divide(d2, e2))
+    weighted = [Times(lyaps[i], factors[i].term) for i in range(m)]
+    high = [Cmp(">=", weighted[i], Times(_num(c[i] * s_), e2)) for i in range(m)]
+    falling = [Cmp("<", weighted[i], Times(_num(c[i]), Minus(Times(_num(b_), d2),
+                                                            Times(Times(_num(sigma * s_), e2),
+                                                                  clk))))
+               for i in range(m)]
+    below = [Cmp("<", weighted[i], Times(_num(c[i] * s_), e2)) for i in range(m)]
+    cuts = [And(Cmp(">=", tv, _num(0)), Imply(high[i], falling[i])) for i in range(m)]
+    parts = [Imply(conds[i], cuts[i].right) for i in range(m)]
+    parts += [Imply(conds[i], Cmp("<=", tv, _num(plan.dwell[i]))) for i in range(m)
+              if plan.used[i] < 0]
+    inv = And(Cmp(">=", tv, _num(0)),
+              Imply(Cmp(">=", clk, t_witness), Cmp("<", norm, e2)))
+    for q_ in reversed(parts):
+        inv = And(q_, inv)
+
+    def mode_proof_of(steps):
+        s = steps.s
+
+        def run(show: int, p: int, i: int, what: str) -> None:
+            first, second = s.apply(show, "dC", p, Cmp(">=", tv, _num(0)))
+            a, b = s.apply(first, "dI", p)
+            steps.qe(a, f"{what}: {t} >= 0 at the start of mode {i + 1}")
+            steps.qe(b, f"{what}: {t} >= 0 along mode {i + 1}")
+            (h,) = s.apply(second, "box_and", p)
+            nonneg, cond = s.apply(h, "andR", p)
+            (w,) = s.apply(nonneg, "dW", p)
+            steps.qe(w, f"{what}: {t} >= 0")
+            (h,) = s.apply(cond, "DCC", p)
+            stay, low = s.apply(h, "andR", p)
+            a, b = s.apply(stay, "dI", p)
+            steps.qe(a, f"{what}: {cuts[i].right} at the start of mode {i + 1}")
+            steps.qe(b, f"{what}: {weighted[i]} does not decrease at the rate needed in mode "
+                        f"{i + 1} (the rate or the Lyapunov function is wrong)")
+            (k,) = s.apply(low, "godel", p)
+            r = len(s.sequent(k).succ)
+            (k,) = s.apply(k, "implyR", r)
+            m1, m2 = s.apply(k, "monotone", r, below[i])
+            a, b = s.apply(m1, "dI", r)
+            steps.qe(a, f"{what}: {below[i]} at the start of mode {i + 1}")
+            steps.qe(b, f"{what}: {below[i]} is no differential invariant of mode {i + 1}")
+            steps.qe(m2, f"{what}: {below[i]}")
+        return run
+    return t_witness, inv, cuts, mode_proof_of
