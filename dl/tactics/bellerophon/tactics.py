@@ -895,7 +895,7 @@ _TACTICS.update(AXIOM_TACTICS)
 # the diamond axioms and iterated as the kernel's game rules (sound for systems and games
 # alike) rather than derived by duality from the box rules (tactics_axioms' DIAMOND_RULES)
 _TACTICS.update(GAME_TACTICS)
-_TACTICS.update(STABILITY_TACTICS)              # stabilityCLF, stabilityStateMLF
+_TACTICS.update(STABILITY_TACTICS)      # stability*/attractivity* (CLF, StateMLF, TimeMLF)
 _TACTICS.update({
     "closeT": ("t_close_const", "R"),           # KeYmaera X 5's name of closeTrue
     "ODEinv": ("t_ODE", "R"),                    # an ODE invariance proof, our way
