@@ -331,3 +331,23 @@ def test_attractivity_with_dwell_times_refused(min_dwell, rates, why):
     program = timed("x'=x/2", "1/4", "x'=-2*x", min_dwell, clock="c'=1, ")
     _refused(attr_spec(["x"], program, clock="c"),
              f'attractivityTimeMLF("x^2::x^2::nil", {rates}, 1)', why)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_common_v_is_accepted_exactly_when_it_does_not_grow(seed):
+    # x' = A x with small integer A and V = x²+y²: V' = xᵀ(A+Aᵀ)x ≤ 0 exactly when A+Aᵀ is
+    # negative semi-definite; the tactic must prove the claim then and refuse it otherwise
+    import random
+
+    import numpy as np
+    rng = random.Random(seed)
+    a = [[rng.randint(-3, 2) for _ in range(2)] for _ in range(2)]
+    ode = f"x'={a[0][0]}*x+{a[0][1]}*y, y'={a[1][0]}*x+{a[1][1]}*y".replace("+-", "-")
+    sym = np.array(a) + np.array(a).T
+    grows = max(np.linalg.eigvalsh(sym)) > 1e-9
+    s = ProofSession(parse_formula(spec(["x", "y"], "{{" + ode + "}}*")))
+    try:
+        run_tactic(s, s.goals()[0], 'stabilityCLF("x^2+y^2", 1)')
+    except TacticFailed:
+        pass
+    assert s.proved == (not grows), (a, s.proved)
