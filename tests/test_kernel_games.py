@@ -373,6 +373,24 @@ def test_kernel_premises_agree_with_the_finite_model():
     assert applied == set(rules)
 
 
+def test_box_and_on_a_system_with_game_postconditions_agrees_with_the_finite_model():
+    """[a](P∧Q) ↔ [a]P ∧ [a]Q and <a>(P∨Q) ↔ <a>P ∨ <a>Q for a system a, whatever P and Q
+    are (game formulas here): the kernel applies both, and the premise means the goal."""
+    from dl.syntax import Or
+    rng = random.Random(11)
+    checked = 0
+    while checked < 150:
+        a = _random_game(rng, 3)
+        if mentions_dual(a):
+            continue
+        p = Box(_random_game(rng, 2), _random_post(rng))
+        q = Diamond(_random_game(rng, 2), _random_post(rng))
+        for f, rule in ((Box(a, And(p, q)), "box_and"), (Diamond(a, Or(p, q)), "diamond_or")):
+            (premise,) = _premises(Sequent((), (f,)), rule, 1)
+            assert _sat(premise.succ[0]) == _sat(f), (rule, str(f))
+        checked += 1
+
+
 def test_finite_model_refutes_each_dl_only_scheme_on_games():
     """The schemes the kernel refuses for games are not valid for games: each has a game
     that falsifies it (so a refusal is needed, not merely cautious)."""

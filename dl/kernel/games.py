@@ -39,7 +39,10 @@ Audit of every rule of ``dl/kernel`` (what each does when a game is involved):
   ``box_and``, ``diamond_or``, ``box_forall``, ``box_implies_constant``, ``vacuous``, ``godel``,
   ``monotone`` (its constant context) and ``loop`` (its constant context) are dL-only:
   each refuses, with the reason, when the formula it acts on contains a dual; the game
-  forms are :func:`game_monotone` and :func:`game_loop` here.
+  forms are :func:`game_monotone` and :func:`game_loop` here.  ``box_and`` and
+  ``diamond_or`` look at the program only: a dual-free program's box is "in every state a
+  run reaches", which distributes over ∧ whatever the postconditions are, game formulas
+  included (the finite model checks it, ``tests/test_kernel_games.py``).
 * every rule that keeps a *constant context* (``godel``, ``monotone``, ``loop``, ``dW``,
   ``dI``, ``dbx``, ``barrier``, ``dRI``, ``dbx_rational``, ``real_induction``): a context formula that contains a game is left out of
   the context (``proof._constant``) — a weakening, so no rule relies on the truth of a game

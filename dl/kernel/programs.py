@@ -161,10 +161,13 @@ def box_and(goal: Sequent, pos: int):
       ───────────────────── ([]∧)
         Γ ⊢ [a](P∧Q), Δ
     ```
-    (the same in the antecedent)."""
+    (the same in the antecedent).  ``a`` must be a hybrid system (no dual): for a system,
+    ``[a]φ`` says φ holds in every state a run of ``a`` reaches, whatever φ is (also a game
+    formula, which has its truth in each state), so the box distributes over ∧.  For a game
+    ``a`` it does not: Angel's strategy against P need not be the one against Q."""
     f = _expect(goal.at(pos), Box, pos, "a box")
     body = _expect(f.body, And, pos, "a box of a conjunction")
-    _dl_only(f, "box_and", "Angel's strategy against P need not be the one against Q")
+    _dl_only(f.program, "box_and", "Angel's strategy against P need not be the one against Q")
     return (goal.replace(pos, And(Box(f.program, body.left), Box(f.program, body.right))),)
 
 
@@ -178,10 +181,11 @@ def diamond_or(goal: Sequent, pos: int):
     ```
     (the same in the antecedent).  Derivable in dL from ⟨·⟩ and []∧:
     ``<a>(P∨Q) ↔ ¬[a](¬P∧¬Q) ↔ ¬([a]¬P ∧ [a]¬Q) ↔ <a>P ∨ <a>Q``.  Not sound for games:
-    ``<{x:=0 ++ x:=1}^@>(x=0 ∨ x=1)`` holds, while Demon defeats each disjunct alone."""
+    ``<{x:=0 ++ x:=1}^@>(x=0 ∨ x=1)`` holds, while Demon defeats each disjunct alone.  Only
+    ``a`` must be a system: P and Q may be game formulas (each is true or false in a state)."""
     f = _expect(goal.at(pos), Diamond, pos, "a diamond")
     body = _expect(f.body, Or, pos, "a diamond of a disjunction")
-    _dl_only(f, "diamond_or", "the dual of []∧: Demon may defeat each disjunct alone")
+    _dl_only(f.program, "diamond_or", "the dual of []∧: Demon may defeat each disjunct alone")
     return (goal.replace(pos, Or(Diamond(f.program, body.left), Diamond(f.program, body.right))),)
 
 

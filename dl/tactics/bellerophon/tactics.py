@@ -614,6 +614,15 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
             raise TacticFailed("propositional reasoning does not close the goal")
         return []
 
+    def t_label(self, node: Call, g: int) -> list[int]:
+        """``label("name")``: KeYmaera X's name for the goal, for a later ``<("name": …)``; no
+        proof step."""
+        other, _ = self.split_args(node)
+        if len(other) != 1 or not isinstance(other[0], StrArg):
+            raise TacticFailed("label takes one name")
+        self.kx_label[g] = other[0].text
+        return [g]
+
     def t_noop(self, node: Call, g: int) -> list[int]:
         """Tactics that change nothing here: ``expand``/``expandAllDefs`` (definitions are
         expanded when the entry is read; what the tactic expanded is remembered, for
@@ -897,6 +906,9 @@ _TACTICS.update({
     "print": ("t_noop", ""), "derive": ("t_derive", ""), "Dassignb": ("t_derive", ""),
     "chase": ("t_chase", "RL"), "propClose": ("t_propClose", ""),
     "existsRmon": ("t_existsRmon", "R"),
+    "label": ("t_label", ""),
+    # KeYmaera X's placeholders (Idioms.todo, MiscTactics.pending): no step, the goal stays open
+    "todo": ("t_nil", ""), "pending": ("t_nil", ""),
 })
 _TACTICS.update(KX5_TACTICS)
 _TACTICS.update(AXIOM_TACTICS)
