@@ -111,6 +111,10 @@ ACCEPT = [
      (S(["x_0=1", "x=x_1+1"], ["x>0", "x_1<0"]),)),
     ("assignb_eq", S(["x>0", "[x:=x+1]x>1"], ["x<5"]), (-2,),
      (S(["x_0>0", "x>1", "x=x_0+1"], ["x_0<5"]),)),
+    ("assignb_forall", S(["t>1"], ["[t:=0][{t'=1}]t>=0"]), (1,),
+     (S(["t>1"], ["\\forall t (t=0 -> [{t'=1}]t>=0)"]),)),
+    ("assignb_forall", S(["[x:=y+1]x>y"], ["z>0"]), (-1,),
+     (S(["\\forall x (x=y+1 -> x>y)"], ["z>0"]),)),
     ("randomb", S([], ["[x:=*]x^2>=0"]), (1,), (S([], ["\\forall x x^2>=0"]),)),
     ("randomb", S(["[x:=*]x>y"], []), (-1,), (S(["\\forall x x>y"], []),)),
     ("testb", S([], ["[?x>0;]x>=0"]), (1,), (S([], ["x>0 -> x>=0"]),)),
@@ -270,6 +274,10 @@ REFUSE = [
     ("assignb", S([], ["[x:=*]x>0"]), (1,)),                            # not an assignment
     ("assignb", S([], ["x>0"]), (1,)),
     ("assignb_eq", S([], ["[x:=*]x>0"]), (1,)),
+    ("assignb_forall", S([], ["[x:=x+1]x>x"]), (1,)),                 # x free in θ
+    ("assignb_forall", S(["[x:=2*x]x>0"], []), (-1,)),                  # x free in θ
+    ("assignb_forall", S([], ["<x:=1;>x>0"]), (1,)),                    # a diamond
+    ("assignb_forall", S([], ["[x:=*]x>0"]), (1,)),
     ("assignb_eq", S([], ["<x:=1;>x>0"]), (1,)),
     ("randomb", S([], ["[x:=1;]x>0"]), (1,)),
     ("randomb", S([], ["\\forall x x>0"]), (1,)),

@@ -33,6 +33,11 @@ Besides the textbook's rules, :mod:`.ode` has ``DCC``, KeYmaera X's differential
 cut (``[x'=f&R](P→Q)`` from ``[x'=f&R∧P]Q`` and ``[x'=f&R](¬P→[x'=f&R]¬P)``), which
 Bellerophon's ``useAt("DCC")`` needs and dC/dW/dI do not derive.
 
+Besides ``assignb`` (substitution) and ``assignb_eq`` (an equation, the old value renamed),
+:mod:`.programs` has ``assignb_forall``, KeYmaera X's ``[:=] assign equality``
+``[x:=θ]P ↔ ∀x (x=θ → P)`` (x not free in θ) as an in-place rewrite, which CE can use under a
+context where P binds x (chase at a sub-position).
+
 An ODE box in the antecedent is taken apart only by its checked polynomial solution
 (:func:`dl.kernel.ode_solution.solveL`, the dual of ``diamond_solve``).
 

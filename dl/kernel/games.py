@@ -34,7 +34,8 @@ Audit of every rule of ``dl/kernel`` (what each does when a game is involved):
   is) before asking the oracle — sound.
 * ``congruence`` (CE, CMon): dGL is compositional (CE) and ``[a]``, ``<a>`` are monotone
   for games too (M), and both leave their justification with an empty context — sound.
-* ``programs``: ``assignb``, ``assignb_eq`` (a uniform renaming of the context), ``randomb``,
+* ``programs``: ``assignb``, ``assignb_eq`` (a uniform renaming of the context),
+  ``assignb_forall`` (P is evaluated in the one state ω[x↦θ] either way), ``randomb``,
   ``testb``, ``composeb``, ``choiceb``, ``diamond`` are dGL axioms — sound for games.
   ``box_and``, ``diamond_or``, ``box_forall``, ``box_implies_constant``, ``vacuous``, ``godel``,
   ``monotone`` (its constant context) and ``loop`` (its constant context) are dL-only:

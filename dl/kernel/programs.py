@@ -1,4 +1,4 @@
-"""Hybrid-program axioms and rules: [:=] [:=*] [?] [;] [∪] ⟨·⟩ [] ∧, G, M, loop.
+"""Hybrid-program axioms and rules: [:=] [:=]= [:=]∀ [:=*] [?] [;] [∪] ⟨·⟩ [] ∧, G, M, loop.
 
 [:=] [:=*] [?] [;] [∪] and ⟨·⟩ are also axioms of differential game logic and apply to
 hybrid games; []∧, <>∨, B, V→, V, G, M[] and loop are dL-only and refuse a formula that contains
@@ -76,6 +76,32 @@ def assignb_eq(goal: Sequent, pos: int):
     elif goal._free is not None:
         object.__setattr__(premise, "_free", goal._free)
     return (premise,)
+
+
+@rule
+def assignb_forall(goal: Sequent, pos: int):
+    """Assignment as a quantified equation, in place (KeYmaera X's ``[:=] assign equality``).
+    ```
+        Γ ⊢ ∀x (x=θ → P), Δ
+      ─────────────────────── ([:=]∀)    x not free in θ
+        Γ ⊢ [x:=θ]P, Δ
+    ```
+    (the same in the antecedent).  Unlike :func:`assignb` it needs no admissible
+    substitution (``[t:=0][{t'=1}]t>=0``, where t is bound in P), and unlike
+    :func:`assignb_eq` it rewrites the formula where it stands, so it can be used under a
+    context by CE.
+
+    Soundness: in a state ω, ``[x:=θ]P`` holds iff P holds in ω[x↦ω(θ)].  ``∀x (x=θ → P)``
+    holds iff P holds in ω[x↦r] for every r with r = ω[x↦r](θ); as x is not free in θ,
+    ω[x↦r](θ) = ω(θ), so the one such r is ω(θ) — the same condition.  The two are
+    equivalent in every state, so either may replace the other on either side of ⊢ (and for
+    games too: P is only evaluated in the state ω[x↦ω(θ)]).  Without the side condition it is
+    false: ``[x:=x+1]x>x`` is false, ``∀x (x=x+1 → x>x)`` vacuously true."""
+    f = _box(goal, pos, Assign, "x:=e")
+    x, theta = f.program.name, f.program.term
+    if x in free_vars(theta):
+        raise RuleError(f"[:=]∀: {x} is free in {theta}, so x={theta} would speak of the new {x}")
+    return (goal.replace(pos, Forall((x,), Imply(Cmp("=", Var(x), theta), f.body))),)
 
 
 def _fresh(goal: Sequent, x: str) -> tuple[str, str | None, int]:
