@@ -25,7 +25,8 @@ from dl.kernel import Provable, RuleError, Sequent
 from dl.kernel.congruence import subformula
 from dl.semantics import free_vars, fresh_name, is_first_order, substitute
 from dl.syntax import (
-    TRUE, Box, Cmp, Exists, Forall, Formula, Imply, Number, ODE, TrueF, Var,
+    TRUE, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Exists, Forall, Formula, Imply,
+    Number, ODE, Test, TrueF, Var,
 )
 from dl.tactics.bellerophon.syntax import Call, PosArg
 from dl.tactics.core import TacticFailed
@@ -79,11 +80,18 @@ def run_at_subposition(it: "Interpreter", node: Call, g: int, pos: PosArg) -> li
         return done
     if name in PROP_REWRITES:
         return prop_rewrite(it, name, g, p, path)
+    if name in ("chase", "chaseAt"):
+        return [chase_at(it, g, p, path, it._program_constants())]
+    if name in ("assignb", "assignEquality") and isinstance(a, Box) and isinstance(a.program, Assign):
+        return [_assign_at(it, g, p, path, a, substitute_first=(name == "assignb"))]
     if name in EQUIVALENCE_RULES:
         return _by_equivalence(it, g, p, path, a, EQUIVALENCE_RULES[name])
     if name == "solve" or name == "solveEnd":
-        if polarity <= 0 or (p < 0):
-            raise it.unsupported(node, "solve at a sub-position that is not positive")
+        if polarity == 0:
+            raise it.unsupported(node, "solve at a sub-position below ↔")
+        if (polarity > 0) == (p < 0):             # a weaker formula may replace the box
+            from dl.tactics.bellerophon.tactics_axioms import solve_weakening_at
+            return solve_weakening_at(it, g, p, path)
         return _by_solution(it, g, p, path, a)
     if name in _DI and isinstance(a, Box) and isinstance(a.program, ODE) and polarity > 0 and p > 0:
         try:
@@ -110,6 +118,74 @@ def _by_equivalence(it, g, p, path, a, rule) -> list[int]:
     (h,) = it.apply(right, rule, 1)
     _close_prop(it, h)
     return [main]
+
+
+#: the chase's rewrite of ``[a]P`` or ``<a>P`` by the kind of ``a``, and where in what the
+#: rewrite leaves the chase goes on (KeYmaera X's recursors: ``[a;b]P`` → ``[a][b]P`` chased
+#: inside first, then as a whole; a choice's two conjuncts / disjuncts; the right of a test's
+#: ``→`` / ``∧``; the body of ``[x:=*]``'s ``∀``).  An assignment is :func:`_assign_at`; a loop,
+#: an ODE and a dual stop the chase.
+_CHASE = {(Box, Compose): ("composeb", ((1,), ())), (Box, Choice): ("choiceb", ((0,), (1,))),
+          (Box, Test): ("testb", ((1,),)), (Box, AssignAny): ("randomb", ((0,),)),
+          (Diamond, Compose): ("composed", ((1,), ())), (Diamond, Choice): ("choiced", ((0,), (1,))),
+          (Diamond, Test): ("testd", ((1,),)), (Diamond, AssignAny): ("randomd", ((0,),)),
+          (Diamond, Assign): ("assignd", ((),))}
+
+
+def chase_at(it, g: int, p: int, path: tuple[int, ...], constants=frozenset()) -> int:
+    """KeYmaera X's ``chase`` at the sub-position ``path`` of the formula at ``p``: rewrite
+    there by the programs' equivalence axioms and go on into what each leaves, as far as it
+    goes without splitting the goal.  Each rewrite is a CE whose ``A ↔ B`` is proved by the
+    kernel rule on both sides (:func:`_by_equivalence`); a program that is an archive's
+    ``HP`` definition not ``expand``-ed is a program constant, stepped over (as in
+    :meth:`t_chase`).  Returns the goal at the end; a step that does not apply stops there."""
+    def go(h: int, path: tuple[int, ...], budget: list[int]) -> int:
+        while budget[0] > 0:
+            budget[0] -= 1
+            f, _ = subformula(it.s.sequent(h).at(p), path)
+            if not isinstance(f, (Box, Diamond)):
+                return h
+            a = f.program
+            if a in constants:
+                return go(h, path + (1,), budget)
+            if isinstance(f, Box) and isinstance(a, Assign):
+                try:
+                    with it.s.attempt():
+                        h = _assign_at(it, h, p, path, f, substitute_first=True)
+                except TacticFailed:
+                    return h
+                if not isinstance(subformula(it.s.sequent(h).at(p), path)[0], Forall):
+                    continue                       # substituted: chase what P(θ) is
+                return go(h, path + (0, 1), budget)
+            step = _CHASE.get((type(f), type(a)))
+            if step is None:
+                return h
+            rule, next_paths = step
+            try:
+                with it.s.attempt():
+                    (h,) = _by_equivalence(it, h, p, path, f, rule)
+            except TacticFailed:
+                return h
+            for sub in next_paths[:-1]:
+                h = go(h, path + sub, budget)
+            if next_paths[-1] != ():
+                path = path + next_paths[-1]       # the last place to go on: this loop
+        return h
+    return go(g, path, [400])
+
+
+def _assign_at(it, g, p, path, a: Box, substitute_first: bool) -> int:
+    """``[x:=θ]P`` at a sub-position: by substitution where admissible (``assignb``), else
+    as ``∀x (x=θ → P)`` (KeYmaera X's assignEquality, the kernel's ``assignb_forall``)."""
+    if substitute_first:
+        try:
+            with it.s.attempt():
+                (h,) = _by_equivalence(it, g, p, path, a, "assignb")
+                return h
+        except TacticFailed:
+            pass
+    (h,) = _by_equivalence(it, g, p, path, a, "assignb_forall")
+    return h
 
 
 def _close_prop(it, h) -> None:

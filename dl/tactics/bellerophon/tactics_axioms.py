@@ -413,33 +413,37 @@ def solve_diamond(it: "Interpreter", g: int, p: int) -> list[int]:
     return [_solved_diamond(it, g, p, tau, sigma)]
 
 
-def solve_in_antecedent(it: "Interpreter", g: int, p: int) -> list[int]:
-    """``solve`` on ``[x'=f&Q]P`` in the antecedent: it becomes KeYmaera X's
-    ``∀τ (τ≥0 → ∀σ (0≤σ≤τ → Q(y(σ))) → P(y(τ)))`` (with Q = true, ``∀τ (τ≥0 → P(y(τ)))``).
-    Derived: ``cut B``; ``[x'=f&Q]P ⊢ B`` by ``cut <x'=f&Q>¬P``, whose solution (kernel
-    rule diamond_solve: the run to every τ exists) contradicts B's negation, and whose use
-    contradicts the box (duality, monotonicity)."""
+def _solution_formula(ode: ODE, body, tau: str, sigma: str):
+    """(KeYmaera X's ``∀τ (τ≥0 → ∀σ (0≤σ≤τ → Q(y(σ))) → P(y(τ)))`` for ``[x'=f&Q]P`` — with
+    Q = true ``∀τ (τ≥0 → P(y(τ)))`` —, and ``P(y(τ))``), y the ODE's polynomial solution."""
     from dl.kernel.ode_diamond import domain_all_way
     from dl.syntax import Cmp, Number, TrueF
     from dl.tactics.ode_diamond import polynomial_solution
-    f = it.s.sequent(g).at(p)
-    ode: ODE = f.program
-    tau, sigma = _time_names(it, g)
     solution = polynomial_solution(ode, tau)
     if solution is None:
         raise TacticFailed(f"no polynomial solution of {ode}")
     y = dict(solution)
     try:
-        post = substitute(f.body, y)
+        post = substitute(body, y)
         if isinstance(ode.domain, TrueF):
             inner = post
         else:
             inner = Imply(domain_all_way(ode, y, tau, sigma), post)
     except SubstitutionClash:
         raise TacticFailed("solve: the solution cannot be substituted into the postcondition") from None
-    b = Forall((tau,), Imply(Cmp(">=", Var(tau), Number(0)), inner))
-    before = it.kx_sequent(g)
-    show, use = it.apply(g, "cut", b, labels=["solve", "solve: the solution"])
+    return Forall((tau,), Imply(Cmp(">=", Var(tau), Number(0)), inner)), post
+
+
+def _box_implies_solution(it: "Interpreter", show: int, f, b, post) -> None:
+    """Close ``Γ, [x'=f&Q]P ⊢ B, Δ`` (B from :func:`_solution_formula`): only the box and B
+    are kept; ``cut <x'=f&Q>¬P``, whose solution (kernel rule diamond_solve: the run to
+    every τ exists) contradicts B's negation, and whose use contradicts the box (duality,
+    monotonicity)."""
+    from dl.semantics import fresh_name
+    from dl.syntax import TrueF
+    from dl.tactics.ode_diamond import polynomial_solution
+    ode: ODE = f.program
+    tau = b.names[0]
     seq = it.s.sequent(show)                      # Γ, [x'=f&Q]P ⊢ Δ, B: keep [..]P ⊢ B
     (h,) = it.s.apply(show, "weaken", (-(seq.ante.index(f) + 1),), (seq.succ.index(b) + 1,))
     (h,) = it.s.apply(h, "allR", 1)               # τ is fresh: it keeps its name
@@ -451,7 +455,6 @@ def solve_in_antecedent(it: "Interpreter", g: int, p: int) -> list[int]:
     run_exists, contradiction = it.s.apply(h, "cut", bad)
     _close_by_unfolding(it, contradiction)        # [..]P, <..>¬P ⊢ P(y(τ)): duality, monotone
     # ⊢ P(y(τ)), <..>¬P: the solution's run to τ exists and ends in ¬P unless P(y(τ))
-    from dl.semantics import fresh_name
     names = set(it.s.sequent(run_exists).names())
     tau2 = fresh_name("t", names)
     sigma2 = fresh_name("s", names | {tau2})
@@ -459,12 +462,43 @@ def solve_in_antecedent(it: "Interpreter", g: int, p: int) -> list[int]:
     (k,) = it.s.apply(run_exists, "diamond_solve", 2, tau2, sigma2, solution2)
     (k,) = it.s.apply(k, "existsR", 2, Var(tau))
     _close_by_unfolding(it, k, hint=sigma2)
+
+
+def solve_in_antecedent(it: "Interpreter", g: int, p: int) -> list[int]:
+    """``solve`` on ``[x'=f&Q]P`` in the antecedent: it becomes KeYmaera X's
+    ``∀τ (τ≥0 → ∀σ (0≤σ≤τ → Q(y(σ))) → P(y(τ)))`` (with Q = true, ``∀τ (τ≥0 → P(y(τ)))``).
+    Derived: ``cut B``; ``[x'=f&Q]P ⊢ B`` by :func:`_box_implies_solution`."""
+    f = it.s.sequent(g).at(p)
+    tau, sigma = _time_names(it, g)
+    b, post = _solution_formula(f.program, f.body, tau, sigma)
+    before = it.kx_sequent(g)
+    show, use = it.apply(g, "cut", b, labels=["solve", "solve: the solution"])
+    _box_implies_solution(it, show, f, b, post)
     seq = it.s.sequent(use)
     (out,) = it.apply(use, "hide", -(seq.ante.index(f) + 1))
     ante, succ = before
     i = ante.index(f)
     it.kx_order[out] = (ante[:i] + (b,) + ante[i + 1:], succ)
     return [out]
+
+
+def solve_weakening_at(it: "Interpreter", g: int, p: int, path: tuple) -> list[int]:
+    """``solve`` at a sub-position where a *weaker* formula may replace ``[x'=f&Q]P`` (a
+    positive hole on the left of ⊢, a negative one on the right): it becomes the formula of
+    :func:`solve_in_antecedent`, with ``Q`` all along the solution up to the end time (the
+    end point alone would be too weak a hypothesis: a run that leaves Q and comes back is no
+    run).  CMon, its premise ``⊢ [x'=f&Q]P → B`` proved as :func:`solve_in_antecedent` does
+    it, in an empty context."""
+    from dl.kernel.congruence import subformula
+    f, _ = subformula(it.s.sequent(g).at(p), path)
+    if not (isinstance(f, Box) and isinstance(f.program, ODE)):
+        raise TacticFailed(f"{f} is not [x'=f&Q]P")
+    tau, sigma = _time_names(it, g)
+    b, post = _solution_formula(f.program, f.body, tau, sigma)
+    main, side = it.apply(g, "CMon", p, path, b, labels=["", "solve at a sub-position"])
+    (h,) = it.apply(side, "implyR", 1)            # [x'=f&Q]P ⊢ B
+    _box_implies_solution(it, h, f, b, post)
+    return [main]
 
 
 # ───────────────────────────── abbrv ─────────────────────────────
