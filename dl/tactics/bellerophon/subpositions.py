@@ -174,6 +174,44 @@ def chase_at(it, g: int, p: int, path: tuple[int, ...], constants=frozenset()) -
     return go(g, path, [400])
 
 
+def chase_top(it, g: int, p: int, constants=frozenset()) -> int:
+    """``chase`` of the box or diamond at the top of position ``p``.  The steps there are the
+    kernel rules themselves; an assignment that cannot be substituted becomes an equation
+    (``assignb_eq``, the old value renamed), and a sequence is executed from its first
+    program on.  Where a step leaves a formula with programs below a connective (a choice's
+    ``∧``, a test's ``→``, ``[x:=*]``'s ``∀``) the chase goes on there (:func:`chase_at`)."""
+    h = g
+    for _ in range(400):
+        f = it.s.sequent(h).at(p)
+        if not isinstance(f, (Box, Diamond)):
+            return h
+        a = f.program
+        if a in constants:
+            return chase_at(it, h, p, (1,), constants)
+        if isinstance(f, Box) and isinstance(a, Assign):
+            try:
+                with it.s.attempt():
+                    (h,) = it.apply(h, "assignb", p)
+            except TacticFailed:
+                (h,) = it.apply(h, "assignb_eq", p)
+            continue
+        step = _CHASE.get((type(f), type(a)))
+        if step is None:
+            return h
+        rule, next_paths = step
+        try:
+            with it.s.attempt():
+                (h,) = it.apply(h, rule, p)
+        except TacticFailed:
+            return h
+        if rule in ("composeb", "composed") or next_paths == ((),):
+            continue                               # [a][b]P: on with [a] at the top
+        for sub in next_paths:
+            h = chase_at(it, h, p, sub, constants)
+        return h
+    return h
+
+
 def _assign_at(it, g, p, path, a: Box, substitute_first: bool) -> int:
     """``[x:=θ]P`` at a sub-position: by substitution where admissible (``assignb``), else
     as ``∀x (x=θ → P)`` (KeYmaera X's assignEquality, the kernel's ``assignb_forall``)."""

@@ -625,53 +625,19 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics):
         return [g]
 
     def t_chase(self, node: Call, g: int) -> list[int]:
-        """``chase(pos)``: execute the program at pos (;, ?, :=, :*) as far as it goes without
-        splitting the goal; a choice becomes a conjunction of boxes, as in KeYmaera X.  It
-        stops at the implication a test leaves, and at the conjunction a choice leaves
-        (KeYmaera X goes on inside them).  A program that is an archive's ``HP`` definition
-        not yet ``expand``-ed is, as for KeYmaera X, a program constant: chase steps over it
-        into its postcondition (rewriting there by CE) instead of into it."""
-        from dl.kernel.congruence import subformula
-        from dl.tactics.bellerophon.subpositions import _by_equivalence
+        """``chase(pos)``: execute the program at pos (;, ?, :=, :*, ∪, on boxes and diamonds)
+        as far as it goes without splitting the goal, and go on into what each step leaves,
+        as KeYmaera X does (:func:`~dl.tactics.bellerophon.subpositions.chase_top`).  A
+        program that is an archive's ``HP`` definition not yet ``expand``-ed is, as for
+        KeYmaera X, a program constant: chase steps over it into its postcondition."""
+        from dl.tactics.bellerophon.subpositions import chase_top
         constants = self._program_constants()
 
         def run(p):
             f = self.s.sequent(g).at(p)
-            if not isinstance(f, Box):
-                raise TacticFailed(f"position {p} holds {f}, not a box")
-            h, path = g, ()
-            for _ in range(200):
-                whole = self.s.sequent(h).at(p)
-                f = subformula(whole, path)[0] if path else whole
-                if not isinstance(f, Box):
-                    break
-                a = f.program
-                if a in constants:
-                    path += (1,)
-                    continue
-                rule = {Compose: "composeb", Test: "testb", AssignAny: "randomb",
-                        Choice: "choiceb", Assign: "assignb"}.get(type(a))
-                if rule is None:
-                    break
-                if path:
-                    try:
-                        with self.s.attempt():
-                            (h,) = _by_equivalence(self, h, p, path, f, rule)
-                    except TacticFailed:
-                        break
-                elif isinstance(a, Assign):
-                    try:
-                        with self.s.attempt():
-                            (h,) = self.apply(h, "assignb", p)
-                    except TacticFailed:
-                        (h,) = self.apply(h, "assignb_eq", p)
-                else:
-                    (h,) = self.apply(h, rule, p)
-                if rule in ("choiceb", "testb") and path:
-                    break
-                if rule == "choiceb":
-                    break
-            return [h]
+            if not isinstance(f, (Box, Diamond)):
+                raise TacticFailed(f"position {p} holds {f}, not a box or a diamond")
+            return [chase_top(self, g, p, constants)]
         return self.at_some(node, g, run, "RL")
 
     def _program_constants(self) -> set:
