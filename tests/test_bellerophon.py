@@ -348,8 +348,9 @@ def test_MR_with_a_wrong_intermediate_stays_open():
 
 
 def test_chase_executes_the_program_without_splitting():
-    # top-level only: it stops at the implication a test leaves (KeYmaera X would go on inside)
-    s = _run("x=1 -> [x:=x+1; ?x>1; y:=x;]y>1", "implyR(1) ; chase(1) ; implyR(1) ; chase(1) ; QE")
+    # as KeYmaera X's chase, it goes on inside the implication a test leaves
+    # (tests/test_bellerophon_chase_at.py has the rest)
+    s = _run("x=1 -> [x:=x+1; ?x>1; y:=x;]y>1", "implyR(1) ; chase(1) ; implyR(1) ; QE")
     assert s.proved
 
 

@@ -79,11 +79,15 @@ def test_dG_postcondition_that_does_not_imply_the_goal_fails():
         _run("x>1 -> [{x'=-x}]x>0", 'implyR(1) ; dG("y\'=1/2*y", "x*y^2=-1", 1) ; dI(1.0) ; QE')
 
 
-def test_solve_at_a_negative_position_is_refused():
-    # [ODE]P left of an implication: replacing it by a stronger formula would be unsound
+def test_solve_at_a_negative_position_puts_a_weaker_formula_there():
+    # [ODE]P left of an implication: a stronger formula there would be unsound, so the box
+    # becomes what it implies, the domain all along the solution (true here)
+    assert _left("[{x'=1}]x>0 -> x>0", "solve(1.0)") == \
+        ["  ⊢  \\forall t_ (t_ >= 0 -> t_ + x > 0) -> x > 0"]
+    # below ↔ neither direction is allowed
     from dl.tactics.bellerophon import UnsupportedTactic
     with pytest.raises((TacticFailed, UnsupportedTactic)):
-        _run("[{x'=1}]x>0 -> x>0", "solve(1.0)")
+        _run("([{x'=1}]x>0 <-> x>0) | true", "solve(1.0.0)")
 
 
 def test_a_tactic_that_needs_the_context_cannot_use_it_at_a_sub_position():
