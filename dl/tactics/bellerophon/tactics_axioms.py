@@ -445,6 +445,8 @@ def _box_implies_solution(it: "Interpreter", show: int, f, b, post) -> None:
     ode: ODE = f.program
     tau = b.names[0]
     seq = it.s.sequent(show)                      # Γ, [x'=f&Q]P ⊢ Δ, B: keep [..]P ⊢ B
+    if f not in seq.ante or b not in seq.succ:
+        raise TacticFailed(f"solve: expected {f} ⊢ {b}, not {seq}")
     (h,) = it.s.apply(show, "weaken", (-(seq.ante.index(f) + 1),), (seq.succ.index(b) + 1,))
     (h,) = it.s.apply(h, "allR", 1)               # τ is fresh: it keeps its name
     for _ in range(1 if isinstance(ode.domain, TrueF) else 2):
