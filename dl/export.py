@@ -180,6 +180,7 @@ def _tactic(node: Node, notes: list[str] | None = None) -> str:
         "allL": lambda: f"allL({_q(a[1])}, {a[0]})",
         "existsR": lambda: f"existsR({_q(a[1])}, {a[0]})",
         "assignb_eq": lambda: f"assignEquality({a[0]})",
+        "assignb_forall": lambda: f"assignbeq({a[0]})",     # KeYmaera X's [:=] assign equality
         "box_and": lambda: f"boxAnd({a[0]})", "diamond_or": lambda: f"diamondOr({a[0]})",
         "dualb": lambda: f"dualDirectb({a[0]})", "duald": lambda: f"dualDirectd({a[0]})",
         "loop_unfold": lambda: f"iterated({a[0]})", "box_dual": lambda: f"boxd({a[0]})",

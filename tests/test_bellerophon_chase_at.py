@@ -89,6 +89,14 @@ def test_false_variants_of_a_chase_are_not_proved():
                        "implyR(1) ; chase(-1.0.1) ; chase(1) ; QE")
 
 
+def test_assignbeq_is_the_axiom_in_place_at_the_top_and_below():
+    assert _left("[t:=0;][{t'=1}]t>=0", "assignbeq(1)") == ["  ⊢  \\forall t (t = 0 -> [{t'=1}]t >= 0)"]
+    assert _left("y>0 -> [t:=y;][{t'=1}]t>=0", "assignbeq(1.1)") == \
+        ["  ⊢  y > 0 -> \\forall t (t = y -> [{t'=1}]t >= 0)"]
+    with pytest.raises(TacticFailed):                 # x free in x+1: not this axiom
+        _left("y>0 -> [x:=x+1;]x>0", "assignbeq(1.1)")
+
+
 # ───────────────────────────── chase at the top ─────────────────────────────
 
 def test_chase_at_the_top_goes_on_inside_a_choice_and_a_test():

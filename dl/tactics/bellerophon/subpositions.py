@@ -82,7 +82,8 @@ def run_at_subposition(it: "Interpreter", node: Call, g: int, pos: PosArg) -> li
         return prop_rewrite(it, name, g, p, path)
     if name in ("chase", "chaseAt"):
         return [chase_at(it, g, p, path, it._program_constants())]
-    if name in ("assignb", "assignEquality") and isinstance(a, Box) and isinstance(a.program, Assign):
+    if name in ("assignb", "assignEquality", "assignbeq") and isinstance(a, Box) \
+            and isinstance(a.program, Assign):
         return [_assign_at(it, g, p, path, a, substitute_first=(name == "assignb"))]
     if name in EQUIVALENCE_RULES:
         return _by_equivalence(it, g, p, path, a, EQUIVALENCE_RULES[name])

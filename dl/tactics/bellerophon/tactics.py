@@ -826,6 +826,7 @@ _SIMPLE = {
     "allR": ("allR", "R"), "existsL": ("existsL", "L"), "composeb": ("composeb", "RL"),
     "choiceb": ("choiceb", "RL"), "testb": ("testb", "RL"), "randomb": ("randomb", "RL"),
     "assignEquality": ("assignb_eq", "RL"), "dW": ("dW", "R"), "boxAnd": ("box_and", "RL"),
+    "assignbeq": ("assignb_forall", "RL"),      # the axiom [x:=e]P <-> \forall x (x=e -> P)
     "diamondOr": ("diamond_or", "RL"),
     "V": ("vacuous", "R"), "GV": ("godel", "R"), "diamond": ("diamond", "RL"),
     "dWplus": ("dW", "R"),          # KeYmaera X's dW keeping the context: ours does already
