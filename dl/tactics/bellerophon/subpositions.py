@@ -9,9 +9,16 @@ positive hole).  Three families:
 * **equivalences** (``composeb``, ``choiceb``, ``testb``, ``assignb``, ``boxAnd``,
   ``randomb``): B is what the kernel rule makes of A at the top level; ``⊢ A ↔ B`` is proved
   by ↔R and the same rule on each side, closed propositionally;
+* **chase** (:func:`chase_at`): the equivalences above, one after the other, going on into
+  what each leaves as KeYmaera X's chase does; ``[x:=θ]P`` where θ cannot be substituted
+  becomes ``∀x (x=θ → P)`` (kernel rule ``assignb_forall``);
 * **ODE steps** that only strengthen (``dI``/``dIClose``/``diffInd``: B is ``Q → P``;
   ``solve``: B is ``∀t≥0 (Q(x(t)) → P(x(t)))`` with the ODE's polynomial solution, the
   domain checked at the end point only): ``⊢ B → A`` by dI, or by the solution cuts;
+* ``solve`` where a *weaker* formula may stand (a positive hole on the left of ⊢, a
+  negative one on the right): B is ``∀τ≥0 (∀σ∈[0,τ] Q(y(σ)) → P(y(τ)))``, the domain all
+  along, and ``⊢ A → B`` as the antecedent solve proves it
+  (:func:`~dl.tactics.bellerophon.tactics_axioms.solve_weakening_at`);
 * anything else that **proves A outright** from no assumptions (``dIClose``, ``ODE``,
   ``master``, ``QE`` …): ``⊢ A ↔ true``, and A is replaced by ``true``.
 
