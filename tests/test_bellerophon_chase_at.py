@@ -139,3 +139,13 @@ def test_solve_in_the_antecedent_does_not_read_the_domain_at_the_end_point_only(
 def test_solve_where_a_stronger_formula_is_needed_still_uses_the_end_point_form():
     # positive hole on the right: the old rewrite (B → A), unchanged
     assert _proved("x>=0 -> \\forall y (y>=0 -> [{x'=y}]x>=0)", "implyR(1) ; solve(1.0.1) ; QE")
+
+
+def test_unfold_turns_a_diamond_of_an_assignment_into_an_existential():
+    # as KeYmaera X's unfold: <y:=*;> becomes \exists y, for chase(1.0) to go on inside it
+    # (and stops at the \exists, which it does not instantiate)
+    assert _left("[x:=1;]<y:=*; z:=y;>z>x", "unfold") == ["  ⊢  \\exists y <z := y;>z > 1"]
+    assert _proved("[x:=1;]<y:=*;>[{?y>x; ++ ?y>0;}]y>0", "unfold ; chase(1.0) ; existsR(\"2\", 1) ; QE")
+    # false for every y (one of the tests passes, and y > x+y fails)
+    assert not _proved("[x:=1;]<y:=*;>[{?y>x; ++ ?y<=x;}]y>x+y",
+                       "unfold ; chase(1.0) ; existsR(\"2\", 1) ; QE")

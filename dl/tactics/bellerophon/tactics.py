@@ -815,6 +815,14 @@ def _unfold_step(it: "Interpreter", g: int, normalize: bool = False):
                         return it.apply(g, "assignb", p)
                 except TacticFailed:
                     return it.apply(g, "assignb_eq", p)
+        if isinstance(f, Diamond) and isinstance(f.program, (Compose, AssignAny, Assign)):
+            # <a;b>, <x:=*> (∃x, as KeYmaera X's unfold leaves it), <x:=θ> where substitutable
+            rule = {Compose: "composed", AssignAny: "randomd", Assign: "assignd"}[type(f.program)]
+            try:
+                with it.s.attempt():
+                    return it.apply(g, rule, p)
+            except TacticFailed:
+                continue
     return None
 
 
