@@ -149,3 +149,12 @@ def test_unfold_turns_a_diamond_of_an_assignment_into_an_existential():
     # false for every y (one of the tests passes, and y > x+y fails)
     assert not _proved("[x:=1;]<y:=*;>[{?y>x; ++ ?y<=x;}]y>x+y",
                        "unfold ; chase(1.0) ; existsR(\"2\", 1) ; QE")
+
+
+def test_chaseAt_on_a_formula_with_modalities_inside_chases_each_of_them():
+    assert _left("\\exists a (a>0 & \\forall x [y:=a*x^2; {x'=-x, y'=-2*y}]y>=0) & [z:=1;]z>0",
+                 "chaseAt(1)") == \
+        ["  ⊢  \\exists a (a > 0 & \\forall x \\forall y (y = a*x^2 -> [{x'=-x, y'=(-2)*y}]y >= 0)) "
+         "& 1 > 0"]
+    with pytest.raises(TacticFailed):                 # nothing to chase
+        _left("\\exists a a>0", "chaseAt(1)")

@@ -220,6 +220,21 @@ def chase_top(it, g: int, p: int, constants=frozenset()) -> int:
     return h
 
 
+def modal_paths(f: Formula, here: tuple[int, ...] = ()):
+    """The paths of the outermost boxes and diamonds of ``f`` (below formula connectives and
+    quantifiers only), left to right."""
+    if isinstance(f, (Box, Diamond)):
+        if here:
+            yield here
+        return
+    for i in (0, 1):
+        try:
+            child, _ = subformula(f, (i,))
+        except RuleError:
+            continue
+        yield from modal_paths(child, here + (i,))
+
+
 def _assign_at(it, g, p, path, a: Box, substitute_first: bool) -> int:
     """``[x:=θ]P`` at a sub-position: by substitution where admissible (``assignb``), else
     as ``∀x (x=θ → P)`` (KeYmaera X's assignEquality, the kernel's ``assignb_forall``)."""

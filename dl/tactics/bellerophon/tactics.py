@@ -630,14 +630,22 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics):
         as KeYmaera X does (:func:`~dl.tactics.bellerophon.subpositions.chase_top`).  A
         program that is an archive's ``HP`` definition not yet ``expand``-ed is, as for
         KeYmaera X, a program constant: chase steps over it into its postcondition."""
-        from dl.tactics.bellerophon.subpositions import chase_top
+        from dl.tactics.bellerophon.subpositions import chase_at, chase_top, modal_paths
         constants = self._program_constants()
 
         def run(p):
             f = self.s.sequent(g).at(p)
-            if not isinstance(f, (Box, Diamond)):
+            if isinstance(f, (Box, Diamond)):
+                return [chase_top(self, g, p, constants)]
+            # chaseAt on a formula with modalities inside (KeYmaera X's chaseAt goes into
+            # quantifiers and connectives): each outermost modality is chased where it stands
+            paths = list(modal_paths(f)) if node.name == "chaseAt" else []
+            if not paths:
                 raise TacticFailed(f"position {p} holds {f}, not a box or a diamond")
-            return [chase_top(self, g, p, constants)]
+            h = g
+            for path in paths:          # disjoint sub-trees: a rewrite leaves the others' paths
+                h = chase_at(self, h, p, path, constants)
+            return [h]
         return self.at_some(node, g, run, "RL")
 
     def _program_constants(self) -> set:
