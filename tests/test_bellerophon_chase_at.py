@@ -61,6 +61,14 @@ def test_chase_in_the_antecedent_goes_into_both_branches_of_a_choice_and_past_a_
         == ["\\forall y (y > 0 -> (y > 1 -> z > 0) & y > 0)  ⊢  true"]
 
 
+def test_chase_goes_on_after_a_substitution_that_leaves_a_quantifier():
+    # P(θ) is itself a ∀ (not the ∀ of [:=]∀, whose body is x=θ → P): the chase stops there
+    # (it once took it for [:=]∀'s and looked for a child the comparison does not have)
+    assert _left("y>0 -> [x:=y;]\\forall z z>x", "chase(1.1)") == ["  ⊢  y > 0 -> \\forall z z > y"]
+    assert _left("y>0 -> [x:=y;]\\forall z [z:=x;]z>0", "chase(1.1)") == \
+        ["  ⊢  y > 0 -> \\forall z [z := y;]z > 0"]
+
+
 def test_chase_stops_at_an_assignment_it_cannot_rewrite():
     # x is free in x+1 and bound by the ODE: neither [:=] nor [:=]∀ applies; it stays
     assert _left("(\\forall y [x:=x+1;][{x'=1}]x>y) -> true", "implyR(1) ; chase(-1.0)") == \

@@ -91,7 +91,7 @@ def run_at_subposition(it: "Interpreter", node: Call, g: int, pos: PosArg) -> li
         return [chase_at(it, g, p, path, it._program_constants())]
     if name in ("assignb", "assignEquality", "assignbeq") and isinstance(a, Box) \
             and isinstance(a.program, Assign):
-        return [_assign_at(it, g, p, path, a, substitute_first=(name == "assignb"))]
+        return [_assign_at(it, g, p, path, a, substitute_first=(name == "assignb"))[0]]
     if name in EQUIVALENCE_RULES:
         return _by_equivalence(it, g, p, path, a, EQUIVALENCE_RULES[name])
     if name == "solve" or name == "solveEnd":
@@ -159,12 +159,12 @@ def chase_at(it, g: int, p: int, path: tuple[int, ...], constants=frozenset()) -
             if isinstance(f, Box) and isinstance(a, Assign):
                 try:
                     with it.s.attempt():
-                        h = _assign_at(it, h, p, path, f, substitute_first=True)
+                        h, substituted = _assign_at(it, h, p, path, f, substitute_first=True)
                 except TacticFailed:
                     return h
-                if not isinstance(subformula(it.s.sequent(h).at(p), path)[0], Forall):
-                    continue                       # substituted: chase what P(θ) is
-                return go(h, path + (0, 1), budget)
+                if substituted:
+                    continue                       # chase what P(θ) is
+                return go(h, path + (0, 1), budget)     # ∀x (x=θ → P): on with P
             step = _CHASE.get((type(f), type(a)))
             if step is None:
                 return h
@@ -235,18 +235,19 @@ def modal_paths(f: Formula, here: tuple[int, ...] = ()):
         yield from modal_paths(child, here + (i,))
 
 
-def _assign_at(it, g, p, path, a: Box, substitute_first: bool) -> int:
+def _assign_at(it, g, p, path, a: Box, substitute_first: bool) -> tuple[int, bool]:
     """``[x:=θ]P`` at a sub-position: by substitution where admissible (``assignb``), else
-    as ``∀x (x=θ → P)`` (KeYmaera X's assignEquality, the kernel's ``assignb_forall``)."""
+    as ``∀x (x=θ → P)`` (KeYmaera X's assignEquality, the kernel's ``assignb_forall``).
+    Returns the goal and whether θ was substituted."""
     if substitute_first:
         try:
             with it.s.attempt():
                 (h,) = _by_equivalence(it, g, p, path, a, "assignb")
-                return h
+                return h, True
         except TacticFailed:
             pass
     (h,) = _by_equivalence(it, g, p, path, a, "assignb_forall")
-    return h
+    return h, False
 
 
 def _close_prop(it, h) -> None:
