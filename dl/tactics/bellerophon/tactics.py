@@ -643,52 +643,26 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
         return [g]
 
     def t_chase(self, node: Call, g: int) -> list[int]:
-        """``chase(pos)``: execute the program at pos (;, ?, :=, :*) as far as it goes without
-        splitting the goal; a choice becomes a conjunction of boxes, as in KeYmaera X.  It
-        stops at the implication a test leaves, and at the conjunction a choice leaves
-        (KeYmaera X goes on inside them).  A program that is an archive's ``HP`` definition
-        not yet ``expand``-ed is, as for KeYmaera X, a program constant: chase steps over it
-        into its postcondition (rewriting there by CE) instead of into it."""
-        from dl.kernel.congruence import subformula
-        from dl.tactics.bellerophon.subpositions import _by_equivalence
+        """``chase(pos)``: execute the program at pos (;, ?, :=, :*, ∪, on boxes and diamonds)
+        as far as it goes without splitting the goal, and go on into what each step leaves,
+        as KeYmaera X does (:func:`~dl.tactics.bellerophon.subpositions.chase_top`).  A
+        program that is an archive's ``HP`` definition not yet ``expand``-ed is, as for
+        KeYmaera X, a program constant: chase steps over it into its postcondition."""
+        from dl.tactics.bellerophon.subpositions import chase_at, chase_top, modal_paths
         constants = self._program_constants()
 
         def run(p):
             f = self.s.sequent(g).at(p)
-            if not isinstance(f, Box):
-                raise TacticFailed(f"position {p} holds {f}, not a box")
-            h, path = g, ()
-            for _ in range(200):
-                whole = self.s.sequent(h).at(p)
-                f = subformula(whole, path)[0] if path else whole
-                if not isinstance(f, Box):
-                    break
-                a = f.program
-                if a in constants:
-                    path += (1,)
-                    continue
-                rule = {Compose: "composeb", Test: "testb", AssignAny: "randomb",
-                        Choice: "choiceb", Assign: "assignb"}.get(type(a))
-                if rule is None:
-                    break
-                if path:
-                    try:
-                        with self.s.attempt():
-                            (h,) = _by_equivalence(self, h, p, path, f, rule)
-                    except TacticFailed:
-                        break
-                elif isinstance(a, Assign):
-                    try:
-                        with self.s.attempt():
-                            (h,) = self.apply(h, "assignb", p)
-                    except TacticFailed:
-                        (h,) = self.apply(h, "assignb_eq", p)
-                else:
-                    (h,) = self.apply(h, rule, p)
-                if rule in ("choiceb", "testb") and path:
-                    break
-                if rule == "choiceb":
-                    break
+            if isinstance(f, (Box, Diamond)):
+                return [chase_top(self, g, p, constants)]
+            # chaseAt on a formula with modalities inside (KeYmaera X's chaseAt goes into
+            # quantifiers and connectives): each outermost modality is chased where it stands
+            paths = list(modal_paths(f)) if node.name == "chaseAt" else []
+            if not paths:
+                raise TacticFailed(f"position {p} holds {f}, not a box or a diamond")
+            h = g
+            for path in paths:          # disjoint sub-trees: a rewrite leaves the others' paths
+                h = chase_at(self, h, p, path, constants)
             return [h]
         return self.at_some(node, g, run, "RL")
 
@@ -867,6 +841,14 @@ def _unfold_step(it: "Interpreter", g: int, normalize: bool = False):
                         return it.apply(g, "assignb", p)
                 except TacticFailed:
                     return it.apply(g, "assignb_eq", p)
+        if isinstance(f, Diamond) and isinstance(f.program, (Compose, AssignAny, Assign)):
+            # <a;b>, <x:=*> (∃x, as KeYmaera X's unfold leaves it), <x:=θ> where substitutable
+            rule = {Compose: "composed", AssignAny: "randomd", Assign: "assignd"}[type(f.program)]
+            try:
+                with it.s.attempt():
+                    return it.apply(g, rule, p)
+            except TacticFailed:
+                continue
     return None
 
 
@@ -878,6 +860,7 @@ _SIMPLE = {
     "allR": ("allR", "R"), "existsL": ("existsL", "L"), "composeb": ("composeb", "RL"),
     "choiceb": ("choiceb", "RL"), "testb": ("testb", "RL"), "randomb": ("randomb", "RL"),
     "assignEquality": ("assignb_eq", "RL"), "dW": ("dW", "R"), "boxAnd": ("box_and", "RL"),
+    "assignbeq": ("assignb_forall", "RL"),      # the axiom [x:=e]P <-> \forall x (x=e -> P)
     "diamondOr": ("diamond_or", "RL"),
     "V": ("vacuous", "R"), "GV": ("godel", "R"), "diamond": ("diamond", "RL"),
     "dWplus": ("dW", "R"),          # KeYmaera X's dW keeping the context: ours does already
