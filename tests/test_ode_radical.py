@@ -143,3 +143,15 @@ def test_auto_adds_candidate_cuts_to_annotations_that_dW_cannot_finish():
     # false (x = y = -1/10 satisfies the precondition): not proved however cut
     assert not _auto(f"x<0 & y<0 -> [{{{ode}}} @invariant(x<0)]x+y< -1")[0]
     assert not _auto("x>0 -> [{x'=-1} @invariant(x>-100)]x>0")[0]
+
+
+def test_real_induction_declines_a_postcondition_with_other_parts():
+    """A postcondition built with ∧ ∨ from comparisons *and* something else (here two
+    modalities) is not real induction's shape: declined, never a crash (it was a TypeError
+    inside auto, seen on an ACAS X games entry whose ODE postcondition held two boxes)."""
+    assert R._atoms(parse_formula("x >= 0 & (y <= 1 | x >= y)")) is not None
+    for text in ("[x:=1;]x>0 & [y:=1;]y>0", "x >= 0 & [y:=1;]y>0", "!(x >= 0) | x <= 1",
+                 "true & x >= 0"):
+        assert R._atoms(parse_formula(text)) is None
+    s = ProofSession(parse_formula("[{x'=1}]([x:=x;]x>=0 & [y:=1;]y>0)"))
+    assert R.by_real_induction(s, s.goals()[0], 1) is False

@@ -305,8 +305,11 @@ def normalized_postcondition(session, g: int, pos: int) -> int:
 
 
 def _atoms(p):
+    """The comparisons P is built from with ∧ ∨, or None when P has any other part (a
+    negation, a modality, a quantifier, ``true``)."""
     if isinstance(p, (And, Or)):
-        return _atoms(p.left) + _atoms(p.right)
+        left, right = _atoms(p.left), _atoms(p.right)
+        return None if left is None or right is None else left + right
     return [p] if isinstance(p, Cmp) else None
 
 
