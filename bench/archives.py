@@ -176,7 +176,7 @@ REASON_CATEGORIES = (
     "input error",
     "exercise blank",
     "entry budget",
-    "killed (wall clock)",
+    "killed (CPU or wall-clock budget)",
     "other",
 )
 
@@ -187,7 +187,7 @@ def reason_category(status: str, reason: str) -> str:
     if status == "over budget" or "entry budget" in reason:
         return "entry budget"
     if status in ("killed", "crash"):
-        return "killed (wall clock)"
+        return "killed (CPU or wall-clock budget)"
     low = reason.lower()
     if "exercise blank" in low:
         return "exercise blank"
