@@ -51,6 +51,10 @@ The measured subsets (the archives stay outside the repository: GPL / no licence
         git --git-dir=$G show "HEAD:$f" > "/tmp/corpus/$r/$f"; done; done
     nice -n 10 .venv/bin/python bench/archives.py /tmp/corpus --timeout 5 \
         --entry-budget 20000 --budget 120 --sample 250 --seed 0 --json /tmp/corpus.json
+    # the whole corpus with the settings of bench/archives.md's last table (1,081 entries, about
+    # 70 minutes on 2 cores): every entry, killed at 60 s of its own CPU time
+    nice -n 10 .venv/bin/python bench/archives.py /tmp/corpus --timeout 5 \
+        --entry-budget 3000 --budget 60 --cpu --jobs 2 --json /tmp/whole.json
 """
 from __future__ import annotations
 
