@@ -714,6 +714,7 @@ class _CpuWatch:
 
     def _reset(self) -> None:
         self._lock = threading.Lock()
+        self._busy = threading.Condition(self._lock)   # notified when a question is watched
         self._watched: dict[int, list] = {}      # token -> [clock id, CPU limit, ctx, fired]
         self._thread: threading.Thread | None = None
         self._next = 0
@@ -729,6 +730,7 @@ class _CpuWatch:
             self._next += 1
             token = self._next
             self._watched[token] = [clock, limit, ctx, False]
+            self._busy.notify()
             if self._thread is None:
                 self._thread = threading.Thread(target=self._run, name="z3-cpu-cap", daemon=True)
                 self._thread.start()
@@ -743,6 +745,9 @@ class _CpuWatch:
 
     def _run(self) -> None:
         while True:
+            with self._lock:
+                while not self._watched:         # nothing asked: sleep until something is
+                    self._busy.wait()
             time.sleep(self.PERIOD)
             with self._lock:
                 for w in self._watched.values():
@@ -786,9 +791,17 @@ def _ask(formula: Formula, query: _Query, rlimit: int, cap: float, start: float,
         source.release(prepared)
 
 
+def _cpu_capped(rlimit: int, used: int | None = None) -> str:
+    counted = "" if used is None else f" with {used:,} of the {rlimit:,} resource units counted"
+    return (f"CPU cap hit ({cpu_cap(rlimit):g} s of z3's CPU time){counted}: z3 does not count "
+            f"all of its work in this question; a faster processor or a larger --timeout may "
+            f"answer it")
+
+
 def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: float,
             prepared: _Prepared) -> OracleAnswer:
     solver = prepared.solver
+    capped = False
     try:
         params = _budget_params(rlimit, cap)
         if params != prepared.budget:   # not the default budget the helper set
@@ -802,6 +815,9 @@ def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: flo
         finally:
             capped = _cpu_watch.stop(token)
     except z3.Z3Exception as exc:  # e.g. interrupted, or a parser limit
+        if capped:                  # the watch interrupted it: the same answer as below
+            return OracleAnswer("unknown", time.perf_counter() - start,
+                                f"z3 gave no answer (unknown): {_cpu_capped(rlimit)}")
         return OracleAnswer("unknown", time.perf_counter() - start, f"z3 error: {exc}")
     seconds = time.perf_counter() - start
     used = _resources(solver) - before
@@ -812,9 +828,7 @@ def _ask_in(formula: Formula, query: _Query, rlimit: int, cap: float, start: flo
         if "resource" in why or used >= rlimit:
             why = f"resource limit reached (rlimit {rlimit:,} z3 steps; a larger --timeout raises it)"
         elif capped:
-            why = (f"CPU cap hit ({cpu_cap(rlimit):g} s of z3's CPU time) with {used:,} of "
-                   f"the {rlimit:,} resource units counted: z3 does not count all of its work "
-                   f"in this question; a faster processor or a larger --timeout may answer it")
+            why = _cpu_capped(rlimit, used)
         elif "timeout" in why or "canceled" in why:
             why = (f"wall-clock cap hit ({cap:g} s) before the resource limit "
                    f"(rlimit {rlimit:,}): the machine is slow or overloaded; this answer "
