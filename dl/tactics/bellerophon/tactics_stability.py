@@ -268,19 +268,9 @@ def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common
         raise TacticFailed(f"the norm {norm} is not the sum of the squares of the quantified "
                            f"variables {', '.join(xs)}")
     pre, loop_, odes = _system(inner.right.program, cvars)
-    if common:
-        lyaps = [lyaps[0]] * len(odes)
-    elif len(lyaps) != len(odes):
-        raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
-                           f"for each mode's ODE is needed")
-    bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
-    ode_index: dict[ODE, list[int]] = {}
-    for i, o in enumerate(odes):
-        ode_index.setdefault(o, []).append(i)
+    lyaps, bounds, ode_index = _per_mode(lyaps, odes, common, cvars, rates)
     if rates is not None:
         from dl.tactics.bellerophon.tactics_stability_timed import timed_design, timed_mode_proof
-        if len(rates) != len(lyaps):
-            raise TacticFailed(f"{len(rates)} rate(s) for {len(lyaps)} Lyapunov function(s)")
         r, inv, cuts, clock = timed_design(loop_, odes, lyaps, rates, bounds, cvars, norm, eps)
         step = _Steps(it, cuts, ode_index)
         step.mode_proof = timed_mode_proof(step, clock)
@@ -303,6 +293,24 @@ def prove_stability(it: "Interpreter", g: int, p: int, lyaps: list[Term], common
         inv = And(inv, small)
     step = _Steps(it, below, ode_index)
     return _delta_then_loop(s, g, p, r, eps, pre, loop_, inv, step)
+
+
+def _per_mode(lyaps: list[Term], odes: list[ODE], common: bool, cvars: list[str],
+              rates) -> tuple[list[Term], list, dict[ODE, list[int]]]:
+    """One Lyapunov function per mode (the common one repeated), each one's quadratic bounds,
+    and the modes of each ODE; the argument counts checked."""
+    if common:
+        lyaps = [lyaps[0]] * len(odes)
+    elif len(lyaps) != len(odes):
+        raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
+                           f"for each mode's ODE is needed")
+    if rates is not None and len(rates) != len(lyaps):
+        raise TacticFailed(f"{len(rates)} rate(s) for {len(lyaps)} Lyapunov function(s)")
+    bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
+    ode_index: dict[ODE, list[int]] = {}
+    for i, o in enumerate(odes):
+        ode_index.setdefault(o, []).append(i)
+    return lyaps, bounds, ode_index
 
 
 def _delta_then_loop(s, g, p, r, eps, pre, loop_, inv, step) -> list[int]:
@@ -454,19 +462,9 @@ def prove_attractivity(it: "Interpreter", g: int, p: int, lyaps: list[Term],
     for i, o in enumerate(odes):
         if dict(o.equations).get(clock) != Number(Fraction(1)):
             raise TacticFailed(f"mode {i + 1}'s ODE {o} has no clock {clock}'=1")
-    if common:
-        lyaps = [lyaps[0]] * len(odes)
-    elif len(lyaps) != len(odes):
-        raise TacticFailed(f"{len(lyaps)} Lyapunov function(s) for {len(odes)} mode(s): one "
-                           f"for each mode's ODE is needed")
-    bounds = [_quadratic_bounds(v, cvars) for v in lyaps]
-    ode_index: dict[ODE, list[int]] = {}
-    for i, o in enumerate(odes):
-        ode_index.setdefault(o, []).append(i)
+    lyaps, bounds, ode_index = _per_mode(lyaps, odes, common, cvars, rates)
     if rates is not None:
         from dl.tactics.bellerophon.tactics_stability_timed import timed_attractivity
-        if len(rates) != len(lyaps):
-            raise TacticFailed(f"{len(rates)} rate(s) for {len(lyaps)} Lyapunov function(s)")
         t_witness, inv, cuts, mode_proof_of = timed_attractivity(
             loop_, odes, lyaps, rates, bounds, cvars, norm, eps, delta, clock)
         steps = _Steps(it, cuts, ode_index)
