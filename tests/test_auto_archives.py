@@ -217,6 +217,9 @@ def test_bench_cpu_budget_kills_by_the_entry_own_time(monkeypatch):
     if not sys.platform.startswith("linux"):
         pytest.skip("/proc is Linux's")
     monkeypatch.setattr(A, "_child", _spin)
+    # the wall-clock safety net out of the way: on a busy machine the child may get its
+    # 0.05 s of CPU only after CPU_WALL_FACTOR x 0.05 s of wall clock
+    monkeypatch.setattr(A, "CPU_WALL_FACTOR", 100_000)
     rows = A.run([(ARCHIVES / "cars.kyx", 0, "x")], 0.05, 5.0, 1, False, cpu=True)
     assert [r["status"] for r in rows] == ["killed"] and "(CPU)" in rows[0]["reason"]
 
