@@ -284,3 +284,38 @@ def test_propositional_identities_at_positions_and_sub_positions():
     # the identity must fit: trueAnd on x > 0 & true is refused, nothing is rewritten
     r = _run("x > 0 -> x > 0 & true", "implyR(1); trueAnd(1); id")
     assert r.status == "error" and "trueAnd does not apply" in r.message
+
+
+def test_simplify_without_a_position_uses_the_antecedent_facts():
+    # x>1 -> [y:=1]y>0 with x>1 known becomes [y:=1]y>0 (KeYmaera X's simplifier, modus ponens)
+    r = _run("x > 1 & (x > 1 -> [y:=1]y>0) -> [y:=1]y>0",
+             "implyR(1); andL(-1); fullSimplify; hideL('L==\"x>1\"); closeId")
+    assert r.status == "proved", r.message
+    # without the fact, the implication stays and closeId has nothing to close
+    r = _run("x > 1 & (x > 2 -> [y:=1]y>0) -> [y:=1]y>0",
+             "implyR(1); andL(-1); fullSimplify; hideL('L==\"x>1\"); closeId")
+    assert r.status == "error"
+    # a succedent formula arithmetic proves from the facts closes the goal: the next steps
+    # (written for KeYmaera X's weaker simplifier) find no goal
+    r = _run("x > 1 -> y > 0 | x > 0", "implyR(1); fullSimplify; hideR(1); QE")
+    assert r.status == "proved", r.message
+    r = _run("x > 1 -> y > 0 | x > 2", "implyR(1); fullSimplify; hideR(1); QE")
+    assert r.status == "error"
+
+
+def test_loop_step_and_post_hold_the_invariant_at_minus_one():
+    # KeYmaera X cuts [a*](J & consts) and splits it: J first, the constant facts after it
+    tactic = ('implyR(1); andL(-1); loop("x>=0 & x>=-1", 1); <(QE, andL(-1); QE, '
+              'andL(-1); assignb(1); QE)')
+    r = _run("a > 0 & x >= 0 -> [{x:=x+a;}*]x >= 0", tactic, decls="Real x, a;")
+    assert r.status == "proved", r.message
+
+
+def test_mr_joins_the_constant_facts_at_minus_one_and_q_at_minus_two():
+    # KeYmaera X's MR cuts [a](c1 & c2 & Q): its Q ⊢ P premise holds c1&c2 at -1, Q at -2
+    tactic = ('implyR(1); andL(-1); andL(-2); MR("x>=1 & x>=0", 1); <('
+              'assignb(1); QE, andL(-2); hideL(-1); QE)')
+    r = _run("a > 0 & b > 0 & x >= 0 -> [x:=x+a+b+1;]x >= 0", tactic, decls="Real x, a, b;")
+    assert r.status == "proved", r.message
+    bad = tactic.replace("andL(-2); hideL(-1)", "andL(-3)")      # -3 is no formula there
+    assert _run("a > 0 & b > 0 & x >= 0 -> [x:=x+a+b+1;]x >= 0", bad, decls="Real x, a, b;").status == "error"

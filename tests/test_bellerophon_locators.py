@@ -52,3 +52,14 @@ def test_no_false_proof_through_using_again():
     except TacticFailed:
         pass
     assert not s.provable.proved
+
+
+def test_a_search_finds_a_box_keymaera_x_chased_deep_in_the_formula():
+    # KeYmaera X records [t:=0; a]P under a quantifier as \forall t (t=0 -> [a]P)
+    problem = "a>0 -> \\exists y (y>0 & [t:=0; {t'=1}]t>=0)"
+    chased = "\\exists y (y>0 & \\forall t (t=0 -> [{t'=1}]t>=0))"
+    left = _left(problem, f"implyR(1); existsR(\"1\", 'R==\"{chased}\")")
+    assert left == ["a > 0  ⊢  1 > 0 & [t := 0; {t'=1}]t >= 0"]      # the formula as it is
+    with pytest.raises(TacticFailed):     # a different chased formula is still not found
+        run_tactic(ProofSession(parse_formula(problem)), 0,
+                   "implyR(1); existsR(\"1\", 'R==\"\\exists y (y>0 & \\forall t (t=1 -> [{t'=1}]t>=0))\")")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dl.parse import ParseError, Scope, expand, parse_formula, parse_program, parse_term
 from dl.syntax import Formula, Term
-from dl.tactics.bellerophon.positions import GLUE_RULES, kx_normal, kx_update
+from dl.tactics.bellerophon.positions import GLUE_RULES, kx_chase_normal, kx_normal, kx_update
 from dl.tactics.bellerophon.reader import parse_tactic
 from dl.tactics.bellerophon.subpositions import resolve_marked, run_at_subposition
 from dl.tactics.bellerophon.syntax import (
@@ -376,6 +376,9 @@ class Interpreter(Tactics):
             if not exact:        # KeYmaera X reads -a*b as -(a*b): compare both normalised
                 nf = kx_normal(f)
                 exact = [p for p in cands if kx_normal(seq.at(p)) == nf]
+            if not exact:        # a box KeYmaera X chased deep in the formula, ours whole
+                cf = kx_chase_normal(f)
+                exact = [p for p in cands if kx_chase_normal(seq.at(p)) == cf]
             cands = exact
             if not cands:
                 raise TacticFailed(f"no formula {pos.formula.text} on the "

@@ -58,3 +58,35 @@ def kx_normal(e):
     if isinstance(out, (Times, Divide)) and isinstance(out.left, Neg):
         return Neg(kx_normal(type(out)(out.left.arg, out.right)))
     return out
+
+
+def kx_chase_normal(e):
+    """``e`` with every ``[a;b]P`` written ``[a][b]P`` and every ``[x:=θ]P`` written
+    ``∀x (x=θ → P)``, everywhere (under quantifiers too), then :func:`kx_normal`: KeYmaera X's
+    tactics leave a box deep in a formula chased where ours leave it whole (``∃T (… [t:=0;
+    sys]P)`` recorded as ``∃T (… ∀t (t=0 → [sys]P))``).  Like :func:`kx_normal`, used only to
+    find which formula a locator names, never to change a formula of a proof."""
+    return kx_normal(_chased(e))
+
+
+def _chased(e):
+    from dl.syntax import Assign, Box, Cmp, Compose, Expr, Forall, Imply, Var
+    fields = getattr(type(e), "__match_args__", None)
+    if not isinstance(e, Expr) or not fields:
+        return e
+    if isinstance(e, Box) and isinstance(e.program, Compose):
+        return _chased(Box(e.program.first, Box(e.program.second, e.body)))
+    if isinstance(e, Box) and isinstance(e.program, Assign):
+        a = e.program
+        return Forall((a.name,), Imply(Cmp("=", Var(a.name), a.term), _chased(e.body)))
+
+    def conv(v):
+        if isinstance(v, Expr):
+            return _chased(v)
+        if isinstance(v, tuple):
+            return tuple(conv(u) for u in v)
+        return v
+    new = [conv(getattr(e, f)) for f in fields]
+    if all(a is b for a, b in zip(new, (getattr(e, f) for f in fields))):
+        return e
+    return type(e)(*new)

@@ -198,6 +198,8 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
             init, step, post = induction(self.apply, self.s.sequent, h, p, inv,
                                          labels=["Init", "Step", "Post"],
                                          kx=["Init", "Step", "Post"])
+            for k in (step, post):
+                self._invariant_first(k, inv)
             return [init, post, step]          # KeYmaera X's order for a system
         return self.at_some(node, g, run, "R")
 
@@ -233,6 +235,16 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
                                           kx=["Init", "Step", "Post"])
             return [init, step, post]
         return self.at_some(node, g, run, "R")
+
+    def _invariant_first(self, g: int, inv) -> None:
+        """KeYmaera X's loop cuts ``[a*](J ∧ consts)`` and splits it with ``andL('Llast)``,
+        so in Step and Post the invariant is at -1 and the constant facts follow it (ours
+        keeps the facts where they were and adds J): number them as KeYmaera X does."""
+        ante, succ = self.kx_sequent(g)
+        if inv in ante:
+            rest = list(ante)
+            rest.remove(inv)
+            self.kx_order[g] = ((inv,) + tuple(rest), succ)
 
     def _split_constant_conjuncts(self, g: int, p: int) -> int:
         """KeYmaera X's loop keeps the constant conjuncts of the context (``g>0`` inside
@@ -555,9 +567,41 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
         def run(p):
             # on a game the context-free rule (the second premise is Q ⊢ P alone)
             rule = "game_monotone" if mentions_dual(self.s.sequent(g).at(p)) else "monotone"
-            return self.apply(g, rule, p, q, labels=[f"MR {_short(q)}", f"{_short(q)} implies"],
-                              kx=["Use Q->P", "Show [a]Q"])   # KeYmaera X's labels, in its order
+            box_q, q_implies_p = self.apply(g, rule, p, q, labels=[f"MR {_short(q)}", f"{_short(q)} implies"],
+                                            kx=["Use Q->P", "Show [a]Q"])   # KeYmaera X's labels, in its order
+            if rule == "monotone":
+                q_implies_p = self._constants_as_one(q_implies_p, q)
+            return [box_q, q_implies_p]
         return self.at_some(node, g, run, "R")
+
+    def _constants_as_one(self, g: int, q) -> int:
+        """KeYmaera X's MR cuts ``[a](c1 ∧ … ∧ cn ∧ Q)`` with the constant facts ci, so its
+        ``Q ⊢ P`` premise holds ``c1 ∧ … ∧ cn`` at -1 and Q at -2 (``andL(-1)`` on the cut):
+        ours keeps the ci apart, so join them (cut the conjunction, proved by ∧R and id from
+        the ci, which are then hidden) and number the goal as KeYmaera X does."""
+        from dl.syntax import conj
+        ante, succ = self.kx_sequent(g)
+        facts = [f for f in ante if f != q]
+        if len(facts) < 2 or q not in ante:
+            return g
+        both = conj(facts)
+        show, use = self.s.apply(g, "cut", both, labels=["constant facts joined", ""])
+        work = [show]
+        while work:
+            h = work.pop()
+            seq = self.s.sequent(h)
+            f = seq.succ[-1]
+            if f in seq.ante:
+                self.s.apply(h, "close", -(seq.ante.index(f) + 1), len(seq.succ))
+            else:
+                work += self.s.apply(h, "andR", len(seq.succ))
+        seq = self.s.sequent(use)
+        keep = tuple(-(i + 1) for i, f in enumerate(seq.ante) if f not in facts or f == both)
+        (h,) = self.s.apply(use, "weaken", keep, tuple(range(1, len(seq.succ) + 1)))
+        self.kx_order[h] = ((both, q), succ)
+        if g in self.kx_label:
+            self.kx_label[h] = self.kx_label[g]
+        return h
 
     def t_existsRmon(self, node: Call, g: int) -> list[int]:
         """``existsRmon("R", pos)``: ``Γ ⊢ ∃x P, Δ`` from ``Γ ⊢ ∃x R, Δ`` (Use) and

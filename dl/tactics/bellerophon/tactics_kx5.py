@@ -40,13 +40,15 @@ class KX5Tactics:
         that real arithmetic proves from the first-order facts of the context, the formula
         becomes ``true`` (``cut true`` and ``QE``, as ``edit``; KeYmaera X's ``closeT`` then
         closes it); anywhere else, and when arithmetic does not prove it, the goal stays as
-        it is.  A step that changes nothing is sound (the goal still has to be proved); a
-        later tactic that names a simplified formula by its text (``'L=="…"``) then does not
-        find it and says so."""
+        it is.  Without a position, the same at every succedent position with a first-order
+        formula (KeYmaera X simplifies the whole sequent, the succedent with the antecedent's
+        facts: ``v0+k*0 < v0`` with ``lyap < v0`` known).  A step that changes nothing is
+        sound (the goal still has to be proved); a later tactic that names a simplified
+        formula by its text (``'L=="…"``) then does not find it and says so."""
         from dl.syntax import TRUE
         _, pos = self.split_args(node)
         if pos is None:
-            return [g]
+            return self._simplify_succedent(g, node.name)
 
         def run(p):
             a = self.s.sequent(g).at(p)
@@ -60,6 +62,36 @@ class KX5Tactics:
             except TacticFailed:
                 return [g]
         return self.at_some(node, g, run, "RL")
+
+    def _simplify_succedent(self: "Interpreter", g: int, why: str) -> list[int]:
+        """The whole sequent: an antecedent ``A → B`` whose ``A`` is itself a fact of the
+        antecedent becomes ``B`` (``→L``, its ``⊢ A`` branch closed by ``id``); then each
+        first-order succedent formula (not yet ``true``) that real arithmetic proves from the
+        context's first-order facts becomes ``true``; the others stay."""
+        from dl.syntax import TRUE, Imply
+        changed = True
+        while changed:
+            changed = False
+            seq = self.s.sequent(g)
+            for i, f in enumerate(seq.ante):
+                if isinstance(f, Imply) and f.left in seq.ante and f.left != f:
+                    show, g = self.apply(g, "implyL", -(i + 1))
+                    sh = self.s.sequent(show)
+                    self.apply(show, "close", -(sh.ante.index(f.left) + 1), sh.succ.index(f.left) + 1)
+                    changed = True
+                    break
+        for f in list(self.s.sequent(g).succ):
+            if f == TRUE or not is_first_order(f):
+                continue
+            try:
+                with self.s.attempt():
+                    (g,) = self._replace_by_arithmetic(g, self.s.sequent(g).succ.index(f) + 1, TRUE, why)
+                # the goal holds: closed here, so that the script's next steps (written for
+                # KeYmaera X's weaker simplifier, which may leave the formula) have no goal
+                return self.apply(g, "close_true", self.s.sequent(g).succ.index(TRUE) + 1)
+            except TacticFailed:
+                continue
+        return [g]
 
     def _simplify_inside(self: "Interpreter", g: int, p: int) -> list[int]:
         """``simplify`` of a formula with programs: each largest first-order sub-formula
