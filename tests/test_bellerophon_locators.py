@@ -63,3 +63,10 @@ def test_a_search_finds_a_box_keymaera_x_chased_deep_in_the_formula():
     with pytest.raises(TacticFailed):     # a different chased formula is still not found
         run_tactic(ProofSession(parse_formula(problem)), 0,
                    "implyR(1); existsR(\"1\", 'R==\"\\exists y (y>0 & \\forall t (t=1 -> [{t'=1}]t>=0))\")")
+
+
+def test_a_ghost_equation_is_kept_as_written():
+    # dG("{z'=x/2*z}") gives z'=x/2*z+0, as KeYmaera X prints it and its scripts then name it
+    left = _left("y>0 -> [{x'=1}]y>0",
+                 "implyR(1); dG(\"{z'=x/2*z}\", 1); existsR(\"1\", 'R==\"\\exists z [{x'=1,z'=x/2*z+0}]y>0\")")
+    assert left == ["y > 0, z = 1  ⊢  [{x'=1, z'=x/2*z + 0}]y > 0"]

@@ -761,8 +761,18 @@ def _short(f, limit: int = 40) -> str:
 
 
 def _linear_in(rhs: Term, y: str) -> tuple[Term, Term]:
-    """``rhs`` as ``a*y + b`` with a, b free of y."""
+    """``rhs`` as ``a*y + b`` with a, b free of y: as written where it has that shape
+    (``x/2*z`` is ``a = x/2``, ``b = 0``, as KeYmaera X reads it, so a later locator finds
+    the ghost's equation as printed), else by expanding it."""
     import sympy
+    from dl.semantics import free_vars
+    from dl.syntax import Number, Plus, Times
+    ghost = Var(y)
+    match rhs:
+        case Times(a, v) if v == ghost and y not in free_vars(a):
+            return a, Number(0)
+        case Plus(Times(a, v), b) if v == ghost and y not in free_vars(a) | free_vars(b):
+            return a, b
     from dl.arith import sympy_bridge
     try:
         e = sympy.expand(sympy_bridge.to_sympy(rhs))
