@@ -240,3 +240,22 @@ def test_bench_modelplex_inputs_are_apart_and_alarm_when_proved(capsys):
     out = capsys.readouterr().out
     assert "ModelPlex inputs or parser tests: 1/1 proved" in out
     assert "soundness alarms (proved, but the name says false): 1" in out and "llc-mx.key" in out
+
+
+def test_an_invariant_about_an_undefined_predicate_is_a_blank_auto_fills_itself(tmp_path):
+    # KeYmaera X's cpsweek tutorial: @invariant(J(v)) with J declared, not defined — no step
+    # can prove anything about J, so auto generates its own invariant (v<11 here)
+    text = """Functions. R b. B J(R). End.
+ProgramVariables. R x. R v. R a. End.
+Problem.
+  b>0 & v<10 -> [{{?false; ++ a:=-b;}; {x'=v,v'=a}}*@invariant(J(v))]v<11
+End.
+"""
+    path = tmp_path / "blank.key"
+    path.write_text(text)
+    (entry,) = verified(path).entries
+    assert entry.status == "proved", entry.message
+    false = tmp_path / "blank_false.key"          # the same blank on a false claim: not proved
+    false.write_text(text.replace("a:=-b;", "a:=b;"))
+    (entry,) = verified(false).entries
+    assert entry.status != "proved"

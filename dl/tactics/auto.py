@@ -224,10 +224,12 @@ def _node_children(x) -> list:
 
 def _loop(session: ProofSession, g: int, pos: int, f: Box) -> list[int]:
     loop = f.program
-    if loop.invariants:
+    if loop.invariants and not any(_uninterpreted(i) for i in loop.invariants):
         g, invs = resolve_old(session, g, list(loop.invariants))
         inv = conj(invs)
     else:
+        # no annotation, or one about an undefined predicate (a tutorial's blank
+        # ``@invariant(J(v))`` for the student to define), which no step can prove
         guess = loop_candidates(session, g, pos)
         if guess is not None:
             try:
@@ -242,9 +244,18 @@ def _loop(session: ProofSession, g: int, pos: int, f: Box) -> list[int]:
         inv = f.body   # the best guess without a hint: the postcondition itself
     init, step, post = induction(session.apply, session.sequent, g, pos, inv,
                                  labels=["Init", "Step", "Post"], detail=str(inv))
-    if not loop.invariants:
+    if inv is f.body:
         session.sublabel(step, "no @invariant given; tried the postcondition")
     return [init, step, post]
+
+
+def _uninterpreted(f: Formula) -> bool:
+    """Whether ``f`` applies a predicate symbol that has no definition (definitions are
+    expanded before a proof, so any predicate application left is one)."""
+    from dl.syntax import PredApply
+    if isinstance(f, PredApply):
+        return True
+    return any(_uninterpreted(k) for k in _node_children(f) if isinstance(k, Formula))
 
 
 #: loop-invariant generation: at most this many facts, and this many pruning rounds
