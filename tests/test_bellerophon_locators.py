@@ -70,3 +70,13 @@ def test_a_ghost_equation_is_kept_as_written():
     left = _left("y>0 -> [{x'=1}]y>0",
                  "implyR(1); dG(\"{z'=x/2*z}\", 1); existsR(\"1\", 'R==\"\\exists z [{x'=1,z'=x/2*z+0}]y>0\")")
     assert left == ["y > 0, z = 1  ⊢  [{x'=1, z'=x/2*z + 0}]y > 0"]
+
+
+def test_a_search_finds_a_sequence_grouped_either_way():
+    # KeYmaera X prints {a;b}c where the problem reads a;b;c: the same program
+    problem = "x>0 -> [x:=x+1; x:=x+1; x:=x+1;]x>0"
+    left = _left(problem, "implyR(1); composeb('R==\"[{x:=x+1;x:=x+1;}x:=x+1;]x>0\")")
+    assert left == ["x > 0  ⊢  [x := x + 1;][x := x + 1; x := x + 1;]x > 0"]
+    with pytest.raises(TacticFailed):     # a different program is still not found
+        run_tactic(ProofSession(parse_formula(problem)), 0,
+                   "implyR(1); composeb('R==\"[{x:=x+1;x:=x+2;}x:=x+1;]x>0\")")

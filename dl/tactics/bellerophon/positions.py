@@ -37,9 +37,11 @@ def kx_update(before: tuple[tuple, tuple], after, glue: bool) -> tuple[tuple, tu
 def kx_normal(e):
     """``e`` with ``(-a)*b`` written ``-(a*b)`` (and ``(-a)/b`` as ``-(a/b)``) everywhere:
     KeYmaera X reads ``-a*b`` as ``-(a*b)``, our parser as ``(-a)*b`` — the same number, a
-    different tree.  Used only to compare a locator's formula with the sequent's (both
-    normalised), never to change a formula of a proof."""
-    from dl.syntax import Divide, Expr, Neg, Times
+    different tree; and ``{a;b};c`` as ``a;{b;c}`` (KeYmaera X prints the grouping of a
+    problem's sequence as it was built, the same program).  Used only to compare a
+    locator's formula with the sequent's (both normalised), never to change a formula of a
+    proof."""
+    from dl.syntax import Compose, Divide, Expr, Neg, Times
     fields = getattr(type(e), "__match_args__", None)
     if not isinstance(e, Expr) or not fields:
         return e
@@ -57,6 +59,8 @@ def kx_normal(e):
         out = type(e)(*new)
     if isinstance(out, (Times, Divide)) and isinstance(out.left, Neg):
         return Neg(kx_normal(type(out)(out.left.arg, out.right)))
+    if isinstance(out, Compose) and isinstance(out.first, Compose):
+        return kx_normal(Compose(out.first.first, Compose(out.first.second, out.second)))
     return out
 
 
