@@ -173,6 +173,7 @@ def _tactic(node: Node, notes: list[str] | None = None) -> str:
         "cut": lambda: f"cut({_q(a[0])})",
         # KeYmaera X: discreteGhost(term, ghost name, position)
         "ghost": lambda: f"discreteGhost({_q(a[1])}, {_q(_var(a[0]))}, 1)",
+        "abbreviate": lambda: f"abbrv({_q(a[1])}, {_q(_var(a[0]))})",
         "loop": lambda: f"loop({_q(a[1])}, {a[0]})",
         "dC": lambda: f"dC({_q(a[1])}, {a[0]})",
         "dG": lambda: f"dG(\"{{{a[1]}'={_factor(a[2])}*{a[1]}+{_factor(a[3])}}}\", {a[0]})",

@@ -67,9 +67,12 @@ def _proves(problem: str, tactic: str, decls: str = "Real x, y, v, b, m;") -> bo
     ("[{x'=v & v>=0}]x<=m -> x<=m", "implyR(1); solve(-1)",
      ["\\forall t_ (t_ >= 0 -> \\forall s_ (0 <= s_ & s_ <= t_ -> v >= 0) -> t_*v + x <= m)  ⊢  x <= m"]),
     ("[x:=1;]x>0 -> y>0", "implyR(1); boxd(-1)", ["!<x := 1;>!x > 0  ⊢  y > 0"]),
-    # abbrv: the first-order formulas rewritten in place, the equation last; programs stay
+    # abbrv: the formulas rewritten in place, the equation last; inside a program too where
+    # it changes no variable of the term (x:=1 leaves max(c,d) alone), not where it does
     ("a+b <= max(c,d)+e -> [x:=1;]max(c,d)>0", 'implyR(1); abbrv("max(c,d)", "m")',
-     ["m = max(c, d), a + b <= m + e  ⊢  [x := 1;]max(c, d) > 0"]),
+     ["a + b <= m + e, m = max(c, d)  ⊢  [x := 1;]m > 0"]),
+    ("a+b <= max(c,d)+e -> [c:=1;]max(c,d)>0", 'implyR(1); abbrv("max(c,d)", "m")',
+     ["a + b <= m + e, m = max(c, d)  ⊢  [c := 1;]max(c, d) > 0"]),
     ("x>0 -> x*y > 0", 'implyR(1); abbrv("x*y")', ["x > 0, x_0 = x*y  ⊢  x_0 > 0"]),
     ("!(x>=1) -> y>0", "implyR(1); notGreaterEqual(-1)", ["x < 1  ⊢  y > 0"]),
     ("y=2 & x*y>1 -> x>0", 'implyR(1); andL(-1); transformEquality("y=2", -2)',

@@ -319,3 +319,42 @@ def test_mr_joins_the_constant_facts_at_minus_one_and_q_at_minus_two():
     assert r.status == "proved", r.message
     bad = tactic.replace("andL(-2); hideL(-1)", "andL(-3)")      # -3 is no formula there
     assert _run("a > 0 & b > 0 & x >= 0 -> [x:=x+a+b+1;]x >= 0", bad, decls="Real x, a, b;").status == "error"
+
+
+def test_old_reuses_the_ghost_of_an_earlier_old():
+    # KeYmaera X (findSubst): the second old(v) names the same v_0 = v, so a later locator
+    # written with v_0 finds the second cut too
+    tactic = ('implyR(1); dC("v>=old(v)", 1); <(dC("x>=old(x)-old(v)", 1); <('
+              'hideL(\'L=="v_0=v"), skip), skip)')
+    r = _run("v>=0 & x>=0 -> [{x'=v}]x>=0", tactic, decls="Real x, v;")
+    assert r.status != "error" or "no formula" not in r.message, r.message
+
+
+def test_gv_at_a_sub_position_drops_a_box_that_changes_nothing_of_its_postcondition():
+    tactic = "implyR(1); GV(1.1); assignb(1); QE"
+    r = _run("y>0 -> [x:=y;][{z'=1}]y>0", tactic, decls="Real x, y, z;")
+    assert r.status == "proved", r.message
+    # the ODE changes z: the box stays, and GV at 1.1 cannot drop it
+    r = _run("z>0 -> [x:=z;][{z'=1}]z>0", "implyR(1); GV(1.1); assignb(1); QE",
+             decls="Real x, y, z;")
+    assert r.status != "proved"
+
+
+def test_unfold_takes_a_test_and_a_bound_assignment_apart_under_a_diamond():
+    # <?Q>P is Q & P, split; <t:=0;><{t'=1}>P with t bound in P: t = 0 in the antecedent
+    r = _run("x>1 -> <?x>0;><t:=0;><{t'=1}>t>=1", "unfold; <(QE, solve(1); QE)",
+             decls="Real x, t;")
+    assert r.status == "proved", r.message
+
+
+def test_expand_marks_in_a_tactic_formula_are_read_as_their_term():
+    r = _run("x>0 & y>0 -> min(x,y)>0",
+             'implyR(1); cut("expand(min(x,y))>0"); <(closeId, hideR(1); QE)')
+    assert r.status == "proved", r.message
+
+
+def test_abbrv_names_a_term_inside_a_box_whose_program_does_not_change_it():
+    tactic = ('implyR(1); abbrv("b^2+1", "m"); cut("m>0"); <(hideL(\'L=="m=b^2+1"); '
+              'dI(1), hideR(1); QE)')
+    r = _run("x>b^2+1 -> [{x'=b^2+1}]x>b^2+1", tactic, decls="Real x, b;")
+    assert r.status == "proved", r.message

@@ -80,3 +80,22 @@ def test_a_search_finds_a_sequence_grouped_either_way():
     with pytest.raises(TacticFailed):     # a different program is still not found
         run_tactic(ProofSession(parse_formula(problem)), 0,
                    "implyR(1); composeb('R==\"[{x:=x+1;x:=x+2;}x:=x+1;]x>0\")")
+
+
+def test_a_unifying_search_finds_a_fact_whose_variables_were_renamed():
+    # 'L~= unifies (KeYmaera X's unifier renames variables): xo read as xo_0 after a
+    # skolemization renamed the context; 'L== does not
+    problem = "x>xo & y>0 -> [xo:=*;]x>xo-1 | y>0"
+    left = _left(problem, "implyR(1); andL(-1); orR(1); randomb(1); allR(1); hideL('L~=\"x>xo\")")
+    assert left == ["y > 0  ⊢  y > 0, x > xo - 1"]
+    with pytest.raises(TacticFailed):
+        run_tactic(ProofSession(parse_formula(problem)), 0,
+                   "implyR(1); andL(-1); orR(1); randomb(1); allR(1); hideL('L==\"x>xo\")")
+    with pytest.raises(TacticFailed):     # a renaming must be one to one
+        run_tactic(ProofSession(parse_formula("x>xo & y>0 -> y>0")), 0,
+                   "implyR(1); andL(-1); hideL('L~=\"x>x\")")
+
+
+def test_abbrv_names_the_term_inside_a_modality_that_does_not_change_it():
+    assert _left("x>b^2+1 -> [{x'=b^2+1}]x>b^2+1 & [b:=1;]x>b^2+1", 'implyR(1); abbrv("b^2+1", "m")') == \
+        ["x > m, m = b^2 + 1  ⊢  [{x'=m}]x > m & [b := 1;]x > b^2 + 1"]

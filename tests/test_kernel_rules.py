@@ -111,6 +111,10 @@ ACCEPT = [
      (S(["x_0=1", "x=x_1+1"], ["x>0", "x_1<0"]),)),
     ("assignb_eq", S(["x>0", "[x:=x+1]x>1"], ["x<5"]), (-2,),
      (S(["x_0>0", "x>1", "x=x_0+1"], ["x_0<5"]),)),
+    ("abbreviate", S(["x>b^2", "[{x'=b^2}]x>b^2"], ["[y:=b^2;]y>=0", "\\forall b b^2>=0"]),
+     ("z", T("b^2")), (S(["x>z", "[{x'=z}]x>z", "z=b^2"], ["[y:=z;]y>=0", "\\forall b b^2>=0"]),)),
+    ("abbreviate", S(["[{b'=1}]x>b^2"], ["(b^2)'>=0"]), ("z", T("b^2")),   # b changes; (θ)'
+     (S(["[{b'=1}]x>b^2", "z=b^2"], ["(b^2)'>=0"]),)),
     ("assignb_forall", S(["t>1"], ["[t:=0][{t'=1}]t>=0"]), (1,),
      (S(["t>1"], ["\\forall t (t=0 -> [{t'=1}]t>=0)"]),)),
     ("assignb_forall", S(["[x:=y+1]x>y"], ["z>0"]), (-1,),
@@ -274,6 +278,10 @@ REFUSE = [
     ("assignb", S([], ["[x:=*]x>0"]), (1,)),                            # not an assignment
     ("assignb", S([], ["x>0"]), (1,)),
     ("assignb_eq", S([], ["[x:=*]x>0"]), (1,)),
+    ("abbreviate", S(["z>0"], ["x>0"]), ("z", T("x"))),                  # z not fresh
+    ("abbreviate", S([], ["x>0"]), ("x", T("x+1"))),                        # z in e
+    ("abbreviate", S([], ["x'>0"]), ("z", T("x'"))),                        # a differential
+    ("abbreviate", S([], ["x>0"]), ("z", F("x>0"))),                        # not a term
     ("assignb_forall", S([], ["[x:=x+1]x>x"]), (1,)),                 # x free in θ
     ("assignb_forall", S(["[x:=2*x]x>0"], []), (-1,)),                  # x free in θ
     ("assignb_forall", S([], ["<x:=1;>x>0"]), (1,)),                    # a diamond

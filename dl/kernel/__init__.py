@@ -38,6 +38,10 @@ Besides ``assignb`` (substitution) and ``assignb_eq`` (an equation, the old valu
 ``[x:=θ]P ↔ ∀x (x=θ → P)`` (x not free in θ) as an in-place rewrite, which CE can use under a
 context where P binds x (chase at a sub-position).
 
+:mod:`.congruence` has, besides CE and CMon, ``abbreviate`` (KeYmaera X's ``abbrv``): a
+fresh z names a term e wherever e has its value at the top (not under a binder of one of
+its variables), ``Γ(z), z=e ⊢ Δ(z)`` for ``Γ(e) ⊢ Δ(e)``.
+
 An ODE box in the antecedent is taken apart only by its checked polynomial solution
 (:func:`dl.kernel.ode_solution.solveL`, the dual of ``diamond_solve``).
 

@@ -112,3 +112,63 @@ def CMon(goal: Sequent, pos: int, path: tuple[int, ...], b: Formula):
     weaker_is_fine = (polarity > 0) == (pos < 0)      # the new formula may be weaker than A
     side = Imply(a, b) if weaker_is_fine else Imply(b, a)
     return (goal.replace(pos, replaced), Sequent((), (side,)))
+
+
+# ───────────────────────────── abbreviation ─────────────────────────────
+
+@rule
+def abbreviate(goal: Sequent, name: str, value):
+    """Abbreviation: a fresh variable z names the term e wherever e has its value here.
+    ```
+        Γ(z), z = e ⊢ Δ(z)
+      ──────────────────────── (abbrv)    z fresh: in no formula of the sequent, not in e;
+           Γ(e) ⊢ Δ(e)                    e has no differential symbol
+    ```
+    ``Γ(z)`` is ``Γ(e)`` with each occurrence of e replaced by z, except where e may mean
+    something else than at the top: under a quantifier binding a variable of e, inside a
+    modality whose program may change a variable of e (the whole modality is left as it is),
+    inside a differential ``(θ)'`` (whose value is not a function of θ's value).
+
+    Soundness: let ω satisfy Γ(e) and refute Δ(e); set ω' = ω with z := ω(e).  z is fresh,
+    so ω' still satisfies Γ(e) and refutes Δ(e), and z = e holds in ω'.  At every replaced
+    occurrence, each variable of e has its value of ω' (no binder of one lies above it), and
+    z is never bound (fresh), so e and z have the same value there: each formula of Γ(z), Δ(z)
+    has the truth value in ω' of the formula of Γ(e), Δ(e) it comes from.  So ω' satisfies
+    Γ(z), z = e and refutes Δ(z): the premise is not valid either."""
+    from dl.semantics import all_vars, free_vars, mentions_differential
+    from dl.syntax import Cmp, Term, Var
+    if not isinstance(value, Term) or not isinstance(name, str):
+        raise RuleError("abbreviate needs a variable name and a term")
+    if name in goal.names() or name in all_vars(value):
+        raise RuleError(f"abbreviate: {name} is not fresh")
+    if mentions_differential(value):
+        raise RuleError(f"abbreviate: {value} has a differential symbol")
+    z = Var(name)
+    fv = free_vars(value)
+    ante = tuple(_abbreviated(f, value, z, fv) for f in goal.ante) + (Cmp("=", z, value),)
+    succ = tuple(_abbreviated(f, value, z, fv) for f in goal.succ)
+    return (Sequent(ante, succ),)
+
+
+def _abbreviated(x, value, z, fv):
+    """``x`` with ``value`` replaced by ``z`` where it has its top-level value
+    (:func:`abbreviate`)."""
+    from dl.semantics import bound_vars
+    from dl.syntax import Differential, Expr
+    if x == value:
+        return z
+    if isinstance(x, tuple):
+        new = tuple(_abbreviated(u, value, z, fv) for u in x)
+        return x if all(a is b for a, b in zip(new, x)) else new
+    if not isinstance(x, Expr) or isinstance(x, Differential):
+        return x
+    if isinstance(x, (Forall, Exists)) and set(x.names) & fv:
+        return x
+    if isinstance(x, (Box, Diamond)) and bound_vars(x.program) & fv:
+        return x
+    fields = getattr(type(x), "__match_args__", ())
+    old = [getattr(x, f) for f in fields]
+    new = [_abbreviated(v, value, z, fv) for v in old]
+    if all(a is b for a, b in zip(new, old)):
+        return x
+    return type(x)(*new)

@@ -34,6 +34,9 @@ Audit of every rule of ``dl/kernel`` (what each does when a game is involved):
   is) before asking the oracle — sound.
 * ``congruence`` (CE, CMon): dGL is compositional (CE) and ``[a]``, ``<a>`` are monotone
   for games too (M), and both leave their justification with an empty context — sound.
+  ``abbreviate`` never replaces inside a modality whose game may change a variable of the
+  term (``bound_vars`` reads duals), so every replaced occurrence has its value at the top,
+  whoever plays — sound.
 * ``programs``: ``assignb``, ``assignb_eq`` (a uniform renaming of the context),
   ``assignb_forall`` (P is evaluated in the one state ω[x↦θ] either way), ``randomb``,
   ``testb``, ``composeb``, ``choiceb``, ``diamond`` are dGL axioms — sound for games.

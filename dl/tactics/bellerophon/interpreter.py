@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dl.parse import ParseError, Scope, expand, parse_formula, parse_program, parse_term
 from dl.syntax import Formula, Term
-from dl.tactics.bellerophon.positions import GLUE_RULES, kx_chase_normal, kx_normal, kx_update
+from dl.tactics.bellerophon.positions import GLUE_RULES, kx_chase_normal, kx_normal, kx_update, renames_to
 from dl.tactics.bellerophon.reader import parse_tactic
 from dl.tactics.bellerophon.subpositions import resolve_marked, run_at_subposition
 from dl.tactics.bellerophon.syntax import (
@@ -337,7 +337,7 @@ class Interpreter(Tactics):
             raise ParseError(self.filename, line, col, f"in the {kind} {arg}: {exc.message}") from None
         if self.entry is not None:
             e = expand(e, self.entry.all_definitions())
-        return e
+        return _without_expand_marks(e)
 
     def formula(self, arg, g: int) -> Formula:
         return self._parse(arg, g, "formula")
@@ -379,6 +379,8 @@ class Interpreter(Tactics):
             if not exact:        # a box KeYmaera X chased deep in the formula, ours whole
                 cf = kx_chase_normal(f)
                 exact = [p for p in cands if kx_chase_normal(seq.at(p)) == cf]
+            if not exact and not pos.exact:     # ~= unifies: variables may be renamed
+                exact = [p for p in cands if renames_to(nf, kx_normal(seq.at(p)))]
             cands = exact
             if not cands:
                 raise TacticFailed(f"no formula {pos.formula.text} on the "
@@ -475,3 +477,27 @@ def run_tactic(session: ProofSession, gid: int, tactic, entry=None,
     it = Interpreter(session, entry, filename, lemmas=lemmas)
     it.kx_positions = kx_order
     return it.run(tactic, [gid])
+
+
+def _without_expand_marks(e):
+    """``e`` with KeYmaera X's ``expand(t)`` marks read as ``t``: in a tactic's formula,
+    ``expand(min(a,b))`` asks KeYmaera X to spell out min's cases; our arithmetic reads
+    ``min``, ``max`` and ``abs`` as they are, so the mark changes nothing."""
+    from dl.syntax import Apply, Expr
+    if isinstance(e, Apply) and e.name == "expand" and len(e.args) == 1:
+        return _without_expand_marks(e.args[0])
+    fields = getattr(type(e), "__match_args__", None)
+    if not isinstance(e, Expr) or not fields:
+        return e
+
+    def conv(v):
+        if isinstance(v, Expr):
+            return _without_expand_marks(v)
+        if isinstance(v, tuple):
+            return tuple(conv(u) for u in v)
+        return v
+    old = [getattr(e, f) for f in fields]
+    new = [conv(v) for v in old]
+    if all(a is b for a, b in zip(new, old)):
+        return e
+    return type(e)(*new)

@@ -94,3 +94,27 @@ def _chased(e):
     if all(a is b for a, b in zip(new, (getattr(e, f) for f in fields))):
         return e
     return type(e)(*new)
+
+
+def renames_to(pattern, e, mapping: dict | None = None) -> bool:
+    """Whether ``e`` is ``pattern`` up to a one-to-one renaming of its variables (``x`` read
+    as ``x_0``): KeYmaera X's ``'L~="f"`` unifies, and its unifier renames variables, so a
+    search written before a skolemization renamed the context (``xo`` to ``xo_0``) still finds
+    the fact.  Used only to find which formula a search names, never to change one."""
+    from dl.syntax import Expr, Var
+    mapping = {} if mapping is None else mapping
+    if isinstance(pattern, Var) and isinstance(e, Var):
+        if pattern.name in mapping:
+            return mapping[pattern.name] == e.name
+        if e.name in mapping.values():
+            return False
+        mapping[pattern.name] = e.name
+        return True
+    if type(pattern) is not type(e):
+        return False
+    if not isinstance(pattern, Expr):
+        if isinstance(pattern, tuple):
+            return len(pattern) == len(e) and all(renames_to(a, b, mapping) for a, b in zip(pattern, e))
+        return pattern == e
+    fields = getattr(type(pattern), "__match_args__", ())
+    return all(renames_to(getattr(pattern, f), getattr(e, f), mapping) for f in fields)

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 from dl.kernel import Provable, RuleError, Sequent
 from dl.kernel.congruence import subformula
-from dl.semantics import free_vars, fresh_name, is_first_order, substitute
+from dl.semantics import bound_vars, free_vars, fresh_name, is_first_order, mentions_dual, substitute
 from dl.syntax import (
     TRUE, Assign, AssignAny, Box, Choice, Cmp, Compose, Diamond, Exists, Forall, Formula, Imply,
     Number, ODE, Test, TrueF, Var,
@@ -108,7 +108,20 @@ def run_at_subposition(it: "Interpreter", node: Call, g: int, pos: PosArg) -> li
         except TacticFailed:
             if name != "dIClose":
                 raise
+    if name in ("GV", "V") and isinstance(a, Box) and polarity > 0 and p > 0 \
+            and not mentions_dual(a) and not (free_vars(a.body) & bound_vars(a.program)):
+        return _by_vacuity(it, g, p, path, a)
     return _by_closing(it, node, g, p, path, a)
+
+
+def _by_vacuity(it, g, p, path, a) -> list[int]:
+    """``[b]Q`` at a positive sub-position, b changing no variable of Q: Q stands in its
+    place (CMon, its premise ``⊢ Q → [b]Q`` by →R, V and id), as KeYmaera X's V/GV there."""
+    main, side = it.apply(g, "CMon", p, path, a.body, labels=["", "V at a sub-position"])
+    (h,) = it.apply(side, "implyR", 1)
+    (h,) = it.apply(h, "vacuous", 1)
+    it.apply(h, "close", -1, 1)
+    return [main]
 
 
 def _by_equivalence(it, g, p, path, a, rule) -> list[int]:

@@ -304,6 +304,10 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
         g, c = self._ghost_old_terms(g, c)
         mapping: dict[str, str] = {}
         for x in _old_vars(c):
+            kept = self._old_ghost_of(g, x)
+            if kept is not None:          # as KeYmaera X (findSubst): the ghost x_0 = x made
+                mapping[x] = kept         # by an earlier old(x), still equal to x, reused
+                continue
             name = fresh_name(x, self.s.sequent(g).names() | set(mapping.values()) | {x})
             (g,) = self.apply(g, "ghost", name, Var(x))
             mapping[x] = name
@@ -323,6 +327,23 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
                 show, g = self.apply(g, "cut", frozen, labels=["old(): initial facts", ""])
                 self.close_qe([show])
         return g, _replace_old(c, mapping)
+
+    def _old_ghost_of(self, g: int, x: str) -> str | None:
+        """The name ``x_k`` of an antecedent equation ``x_k = x`` that no program of the goal
+        changes (the ghost an earlier ``old(x)`` made, x not changed since), else None."""
+        import re
+        from dl.semantics import bound_vars
+        seq = self.s.sequent(g)
+        changed = set()
+        for f in tuple(seq.ante) + tuple(seq.succ):
+            for m in _modalities(f):
+                changed |= bound_vars(m.program)
+        for f in seq.ante:
+            if (isinstance(f, Cmp) and f.op == "=" and isinstance(f.left, Var)
+                    and f.right == Var(x) and re.fullmatch(re.escape(x) + r"_\d+", f.left.name)
+                    and f.left.name not in changed):
+                return f.left.name
+        return None
 
     def _ghost_old_terms(self, g: int, c):
         """``old(e)`` of a term that is no variable: a discrete ghost ``o = e`` made now
@@ -760,6 +781,18 @@ def _short(f, limit: int = 40) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
+def _modalities(f):
+    """The boxes and diamonds in ``f`` (outermost first)."""
+    from dl.syntax import Expr
+    if isinstance(f, (Box, Diamond)):
+        yield f
+    for name in getattr(type(f), "__match_args__", ()):
+        v = getattr(f, name)
+        for u in (v if isinstance(v, tuple) else (v,)):
+            if isinstance(u, Expr):
+                yield from _modalities(u)
+
+
 def _linear_in(rhs: Term, y: str) -> tuple[Term, Term]:
     """``rhs`` as ``a*y + b`` with a, b free of y: as written where it has that shape
     (``x/2*z`` is ``a = x/2``, ``b = 0``, as KeYmaera X reads it, so a later locator finds
@@ -895,14 +928,26 @@ def _unfold_step(it: "Interpreter", g: int, normalize: bool = False):
                         return it.apply(g, "assignb", p)
                 except TacticFailed:
                     return it.apply(g, "assignb_eq", p)
-        if isinstance(f, Diamond) and isinstance(f.program, (Compose, AssignAny, Assign)):
-            # <a;b>, <x:=*> (∃x, as KeYmaera X's unfold leaves it), <x:=θ> where substitutable
-            rule = {Compose: "composed", AssignAny: "randomd", Assign: "assignd"}[type(f.program)]
+        if isinstance(f, Diamond) and isinstance(f.program, (Compose, AssignAny, Assign, Test)):
+            # <a;b>, <x:=*> (∃x, as KeYmaera X's unfold leaves it), <x:=θ> where substitutable,
+            # <?Q>P (Q ∧ P, then split as any conjunction with programs)
+            rule = {Compose: "composed", AssignAny: "randomd", Assign: "assignd",
+                    Test: "testd"}[type(f.program)]
             try:
                 with it.s.attempt():
                     return it.apply(g, rule, p)
             except TacticFailed:
-                continue
+                pass
+            if isinstance(f.program, Assign):
+                # x bound in P (<t:=0;><{t'=1,…}>P): by the box's equation, t = 0 in the
+                # antecedent (the old t renamed), as auto's diamond step does
+                from types import SimpleNamespace
+                from dl.tactics.games import assign_by_equation
+                try:
+                    with it.s.attempt():
+                        return assign_by_equation(SimpleNamespace(apply=it.apply, sequent=it.s.sequent), g, p)
+                except TacticFailed:
+                    pass
     return None
 
 

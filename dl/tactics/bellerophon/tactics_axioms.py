@@ -526,12 +526,11 @@ def _replace_term(f, e, x: Var):
 
 
 def abbreviate(it: "Interpreter", node: Call, g: int) -> list[int]:
-    """``abbrv("e", "x")``: ``Γ(e) ⊢ Δ(e)`` becomes ``Γ(x), x=e ⊢ Δ(x)`` — a discrete ghost
-    ``x = e`` (kernel rule ghost), then each first-order formula that mentions e rewritten,
-    each by ``cut`` and QE from the equation alone; a formula with programs, or one QE does
-    not rewrite, stays as it is (a later step that names it rewritten then says so)."""
-    from dl.semantics import fresh_name, is_first_order
-    from dl.syntax import Cmp
+    """``abbrv("e", "x")``: ``Γ(e) ⊢ Δ(e)`` becomes ``Γ(x), x=e ⊢ Δ(x)`` — the kernel's
+    abbreviation rule: e replaced by the fresh x wherever e has its value here (not under a
+    binder of one of its variables: a quantifier, a program that changes one), as KeYmaera X's
+    abbrv, inside modalities too."""
+    from dl.semantics import fresh_name
     other = [a for a in node.args if not isinstance(a, PosArg)]
     if not other or len(other) > 2 or not all(isinstance(a, StrArg) for a in other):
         raise TacticFailed('abbrv takes "term" and an optional "name"')
@@ -543,37 +542,15 @@ def abbreviate(it: "Interpreter", node: Call, g: int) -> list[int]:
             raise TacticFailed(f"abbrv: {other[1]} is not a variable name")
     else:
         name = fresh_name("x", names)
-    (h,) = it.apply(g, "ghost", name, e)
-    x = Var(name)
-    eq = Cmp("=", x, e)
-    before = it.kx_sequent(h)
-    done: dict = {}
-    for _ in range(200):
-        seq = it.s.sequent(h)
-        todo = [(q, f) for q in range(-len(seq.ante), len(seq.succ) + 1)
-                if q and (f := seq.at(q)) != eq and f not in done and is_first_order(f)
-                and _replace_term(f, e, x) != f]
-        if not todo:
-            break
-        q, f = todo[0]
-        new = _replace_term(f, e, x)
-        done[f] = f
-        try:
-            with it.s.attempt():
-                show, use = it.apply(h, "cut", new, labels=["abbrv", "abbrv: agreement"])
-                if q > 0:
-                    it._qe_with(use, [eq, new], f)
-                    (k,) = it.apply(show, "hide", it.s.sequent(show).succ.index(f) + 1)
-                else:
-                    it._qe_with(show, [eq, f], new)
-                    (k,) = it.apply(use, "hide", -(it.s.sequent(use).ante.index(f) + 1))
-                h = k
-                done[f] = new
-        except TacticFailed:
-            continue
+    before = it.kx_sequent(g)
+    seq = it.s.sequent(g)
+    (h,) = it.s.apply(g, "abbreviate", name, e)
     # KeYmaera X's order: each rewritten formula where it was, the equation last
+    new = it.s.sequent(h)
+    renamed = dict(zip(seq.ante, new.ante)) | dict(zip(seq.succ, new.succ))
     ante, succ = before
-    it.kx_order[h] = (tuple(done.get(f, f) for f in ante), tuple(done.get(f, f) for f in succ))
+    it.kx_order[h] = (tuple(renamed.get(f, f) for f in ante) + (new.ante[-1],),
+                      tuple(renamed.get(f, f) for f in succ))
     return [h]
 
 

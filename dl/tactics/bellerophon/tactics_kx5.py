@@ -217,9 +217,19 @@ class KX5Tactics:
         return self.at_some(node, g, run, "L")
 
     def _qe_with(self: "Interpreter", h: int, facts: list, goal) -> None:
-        """Close h by QE from exactly ``facts`` ⊢ ``goal`` (all formulas of h)."""
+        """Close h by QE from exactly ``facts`` ⊢ ``goal`` (all formulas of h); where that
+        question is not proved (a divisor the facts alone do not say is nonzero: ``bo > 0``
+        elsewhere in the context), from every first-order fact of the context."""
         seq = self.s.sequent(h)
         ante = tuple(sorted({-(seq.ante.index(f) + 1) for f in facts}, reverse=True))
+        try:
+            with self.s.attempt():
+                (k,) = self.apply(h, "weaken", ante, (seq.succ.index(goal) + 1,))
+                self.close_qe([k])
+            return
+        except TacticFailed:
+            pass
+        ante = tuple(-(i + 1) for i, f in enumerate(seq.ante) if is_first_order(f))
         (h,) = self.apply(h, "weaken", ante, (seq.succ.index(goal) + 1,))
         self.close_qe([h])
 
