@@ -38,8 +38,8 @@ class KX5Tactics:
         """``simplify``/``fullSimplify``: KeYmaera X rewrites formulas into simpler equivalent
         ones, using the context.  Here, at a succedent position holding a first-order formula
         that real arithmetic proves from the first-order facts of the context, the formula
-        becomes ``true`` (``cut true`` and ``QE``, as ``edit``; KeYmaera X's ``closeT`` then
-        closes it); anywhere else, and when arithmetic does not prove it, the goal stays as
+        becomes ``true`` (``cut true`` and ``QE``, as ``edit``) and the goal is closed (KeYmaera
+        X's weaker simplifier may leave it, and its script go on); anywhere else, and when arithmetic does not prove it, the goal stays as
         it is.  Without a position, the same at every succedent position with a first-order
         formula (KeYmaera X simplifies the whole sequent, the succedent with the antecedent's
         facts: ``v0+k*0 < v0`` with ``lyap < v0`` known).  A step that changes nothing is
@@ -58,9 +58,13 @@ class KX5Tactics:
                 return [g]
             try:
                 with self.s.attempt():
-                    return self._replace_by_arithmetic(g, p, TRUE, node.name)
+                    (h,) = self._replace_by_arithmetic(g, p, TRUE, node.name)
             except TacticFailed:
                 return [g]
+            # the goal holds: closed here, so that the script's next steps (written for
+            # KeYmaera X's weaker simplifier, which may leave the formula: implyR(1)) have
+            # no goal to fail on
+            return self.apply(h, "close_true", self.s.sequent(h).succ.index(TRUE) + 1)
         return self.at_some(node, g, run, "RL")
 
     def _simplify_succedent(self: "Interpreter", g: int, why: str) -> list[int]:
