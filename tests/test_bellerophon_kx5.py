@@ -358,3 +358,10 @@ def test_abbrv_names_a_term_inside_a_box_whose_program_does_not_change_it():
               'dI(1), hideR(1); QE)')
     r = _run("x>b^2+1 -> [{x'=b^2+1}]x>b^2+1", tactic, decls="Real x, b;")
     assert r.status == "proved", r.message
+
+
+def test_loop_lists_the_constant_conjuncts_one_by_one_after_the_invariant():
+    # KeYmaera X's loop keeps every constant conjunct of the context, each on its own
+    tactic = 'implyR(1); andL(-1); loop("x>=0", 1); <(closeId, hideL(-3); hideL(-2); closeId, assignb(1); QE)'
+    r = _run("(a > 0 & b > 0) & x >= 0 -> [{x:=x+a;}*]x >= 0", tactic, decls="Real x, a, b;")
+    assert r.status == "proved", r.message

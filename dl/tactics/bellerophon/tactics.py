@@ -198,8 +198,7 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
             init, step, post = induction(self.apply, self.s.sequent, h, p, inv,
                                          labels=["Init", "Step", "Post"],
                                          kx=["Init", "Step", "Post"])
-            for k in (step, post):
-                self._invariant_first(k, inv)
+            step, post = (self._invariant_first(k, inv) for k in (step, post))
             return [init, post, step]          # KeYmaera X's order for a system
         return self.at_some(node, g, run, "R")
 
@@ -236,15 +235,27 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
             return [init, step, post]
         return self.at_some(node, g, run, "R")
 
-    def _invariant_first(self, g: int, inv) -> None:
-        """KeYmaera X's loop cuts ``[a*](J ∧ consts)`` and splits it with ``andL('Llast)``,
-        so in Step and Post the invariant is at -1 and the constant facts follow it (ours
-        keeps the facts where they were and adds J): number them as KeYmaera X does."""
+    def _invariant_first(self, g: int, inv) -> int:
+        """KeYmaera X's loop cuts ``[a*](J ∧ c1 ∧ … ∧ ck)``, the ci every constant conjunct
+        of the context, and splits it with ``andL('Llast)``, so in Step and Post the invariant
+        is at -1 and the constant conjuncts follow it, one by one (ours keeps the constant
+        facts whole where they were and adds J): split them (∧L) and number the goal as
+        KeYmaera X does.  Returns the goal."""
         ante, succ = self.kx_sequent(g)
-        if inv in ante:
-            rest = list(ante)
-            rest.remove(inv)
-            self.kx_order[g] = ((inv,) + tuple(rest), succ)
+        if inv not in ante:
+            return g
+        rest = list(ante)
+        rest.remove(inv)
+        conjuncts = [c for f in rest for c in _conj_list(f)]
+        for _ in range(200):
+            seq = self.s.sequent(g)
+            i = next((i for i, f in enumerate(seq.ante) if isinstance(f, And) and f != inv), None)
+            if i is None:
+                break
+            (g,) = self.s.apply(g, "andL", -(i + 1))
+        if sorted(map(str, (inv, *conjuncts))) == sorted(map(str, self.s.sequent(g).ante)):
+            self.kx_order[g] = ((inv,) + tuple(conjuncts), succ)
+        return g
 
     def _split_constant_conjuncts(self, g: int, p: int) -> int:
         """KeYmaera X's loop keeps the constant conjuncts of the context (``g>0`` inside
