@@ -365,3 +365,13 @@ def test_loop_lists_the_constant_conjuncts_one_by_one_after_the_invariant():
     tactic = 'implyR(1); andL(-1); loop("x>=0", 1); <(closeId, hideL(-3); hideL(-2); closeId, assignb(1); QE)'
     r = _run("(a > 0 & b > 0) & x >= 0 -> [{x:=x+a;}*]x >= 0", tactic, decls="Real x, a, b;")
     assert r.status == "proved", r.message
+
+
+def test_simplify_drops_succedent_conjuncts_that_are_antecedent_facts():
+    # x>0 & (z>0 -> y>0) with x>0 known (not valid as a whole): the fact goes
+    r = _run("x > 0 -> x > 0 & (z > 0 -> y > 0)", "implyR(1); fullSimplify; implyR(1); hideL(-2)",
+             decls="Real x, y, z;")
+    assert r.status == "open", r.message      # implyR(1) and hideL(-2) ran; y>0 stays open
+    r = _run("x > 0 -> x > 0 & (z > 0 -> y > 0)", "implyR(1); implyR(1)",   # without: no →
+             decls="Real x, y, z;")
+    assert r.status == "error" and "not an implication" in r.message, r.message

@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from dl.semantics import SubstitutionClash, free_vars, is_first_order, substitute
-from dl.syntax import Cmp, Var
+from dl.syntax import Cmp, Var, conj
 from dl.tactics.bellerophon.syntax import Call, StrArg
 from dl.tactics.core import TacticFailed
 
@@ -94,7 +94,18 @@ class KX5Tactics:
                 # KeYmaera X's weaker simplifier, which may leave the formula) have no goal
                 return self.apply(g, "close_true", self.s.sequent(g).succ.index(TRUE) + 1)
             except TacticFailed:
-                continue
+                pass
+            # the conjuncts that are facts of the antecedent go (KeYmaera X's simplifier
+            # rewrites them to true, and true & B to B)
+            ante = set(self.s.sequent(g).ante)
+            kept = [c for c in _conjuncts(f) if c not in ante]
+            if kept and len(kept) < len(_conjuncts(f)):
+                try:
+                    with self.s.attempt():
+                        (g,) = self._replace_by_arithmetic(
+                            g, self.s.sequent(g).succ.index(f) + 1, conj(kept), why)
+                except TacticFailed:
+                    pass
         return [g]
 
     def _simplify_inside(self: "Interpreter", g: int, p: int) -> list[int]:
@@ -386,3 +397,8 @@ KX5_TACTICS: dict[str, tuple[str, str]] = {
     "boxd": ("t_boxd", "RL"),
 }
 KX5_TACTICS.update({name: ("t_prop_rewrite", "RL") for name in PROP_REWRITES})
+
+
+def _conjuncts(f) -> list:
+    from dl.syntax import And
+    return _conjuncts(f.left) + _conjuncts(f.right) if isinstance(f, And) else [f]
