@@ -82,15 +82,17 @@ def test_a_search_finds_a_sequence_grouped_either_way():
                    "implyR(1); composeb('R==\"[{x:=x+1;x:=x+2;}x:=x+1;]x>0\")")
 
 
-def test_a_unifying_search_finds_a_fact_whose_variables_were_renamed():
+def test_a_search_finds_a_fact_whose_variables_were_renamed():
     # 'L~= unifies (KeYmaera X's unifier renames variables): xo read as xo_0 after a
-    # skolemization renamed the context; 'L== does not
+    # skolemization renamed the context; 'L== too where one formula alone matches so
     problem = "x>xo & y>0 -> [xo:=*;]x>xo-1 | y>0"
-    left = _left(problem, "implyR(1); andL(-1); orR(1); randomb(1); allR(1); hideL('L~=\"x>xo\")")
-    assert left == ["y > 0  ⊢  y > 0, x > xo - 1"]
+    for search in ("~=", "=="):
+        left = _left(problem, f"implyR(1); andL(-1); orR(1); randomb(1); allR(1); hideL('L{search}\"x>xo\")")
+        assert left == ["y > 0  ⊢  y > 0, x > xo - 1"]
+    two = "x>xo & x>y -> [xo:=*;][y:=*;]x>xo-1"        # x>xo_0 and x>y_0 both match x>z
     with pytest.raises(TacticFailed):
-        run_tactic(ProofSession(parse_formula(problem)), 0,
-                   "implyR(1); andL(-1); orR(1); randomb(1); allR(1); hideL('L==\"x>xo\")")
+        run_tactic(ProofSession(parse_formula(two)), 0,
+                   "implyR(1); andL(-1); randomb(1); allR(1); randomb(1); allR(1); hideL('L==\"x>z\")")
     with pytest.raises(TacticFailed):     # a renaming must be one to one
         run_tactic(ProofSession(parse_formula("x>xo & y>0 -> y>0")), 0,
                    "implyR(1); andL(-1); hideL('L~=\"x>x\")")

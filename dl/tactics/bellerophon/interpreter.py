@@ -379,8 +379,11 @@ class Interpreter(Tactics):
             if not exact:        # a box KeYmaera X chased deep in the formula, ours whole
                 cf = kx_chase_normal(f)
                 exact = [p for p in cands if kx_chase_normal(seq.at(p)) == cf]
-            if not exact and not pos.exact:     # ~= unifies: variables may be renamed
-                exact = [p for p in cands if renames_to(nf, kx_normal(seq.at(p)))]
+            if not exact:        # ~= unifies, its variables renamed one to one; == too where
+                # one formula alone matches (our skolemizations rename the context where
+                # KeYmaera X's may not have: k_0 for k)
+                renamed = [p for p in cands if renames_to(nf, kx_normal(seq.at(p)))]
+                exact = renamed if not pos.exact or len(renamed) == 1 else []
             cands = exact
             if not cands:
                 raise TacticFailed(f"no formula {pos.formula.text} on the "
