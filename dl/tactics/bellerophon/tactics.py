@@ -247,6 +247,7 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
         rest = list(ante)
         rest.remove(inv)
         conjuncts = [c for f in rest for c in _conj_list(f)]
+        label = self.kx_label.get(g)
         for _ in range(200):
             seq = self.s.sequent(g)
             i = next((i for i, f in enumerate(seq.ante) if isinstance(f, And) and f != inv), None)
@@ -255,6 +256,8 @@ class Tactics(KX5Tactics, GameTactics, AxiomTactics, StabilityTactics):
             (g,) = self.s.apply(g, "andL", -(i + 1))
         if sorted(map(str, (inv, *conjuncts))) == sorted(map(str, self.s.sequent(g).ante)):
             self.kx_order[g] = ((inv,) + tuple(conjuncts), succ)
+        if label is not None:
+            self.kx_label[g] = label        # still KeYmaera X's "Step" / "Post"
         return g
 
     def _split_constant_conjuncts(self, g: int, p: int) -> int:
