@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from dl.parse import ParseError, Scope, expand, parse_formula, parse_program, parse_term
 from dl.syntax import Formula, Term
-from dl.tactics.bellerophon.positions import GLUE_RULES, kx_chase_normal, kx_normal, kx_update, renames_to
+from dl.tactics.bellerophon.positions import (
+    GLUE_RULES, kx_chase_normal, kx_normal, kx_update, map_children, renames_to,
+)
 from dl.tactics.bellerophon.reader import parse_tactic
 from dl.tactics.bellerophon.subpositions import resolve_marked, run_at_subposition
 from dl.tactics.bellerophon.syntax import (
@@ -486,21 +488,7 @@ def _without_expand_marks(e):
     """``e`` with KeYmaera X's ``expand(t)`` marks read as ``t``: in a tactic's formula,
     ``expand(min(a,b))`` asks KeYmaera X to spell out min's cases; our arithmetic reads
     ``min``, ``max`` and ``abs`` as they are, so the mark changes nothing."""
-    from dl.syntax import Apply, Expr
+    from dl.syntax import Apply
     if isinstance(e, Apply) and e.name == "expand" and len(e.args) == 1:
         return _without_expand_marks(e.args[0])
-    fields = getattr(type(e), "__match_args__", None)
-    if not isinstance(e, Expr) or not fields:
-        return e
-
-    def conv(v):
-        if isinstance(v, Expr):
-            return _without_expand_marks(v)
-        if isinstance(v, tuple):
-            return tuple(conv(u) for u in v)
-        return v
-    old = [getattr(e, f) for f in fields]
-    new = [conv(v) for v in old]
-    if all(a is b for a, b in zip(new, old)):
-        return e
-    return type(e)(*new)
+    return map_children(e, _without_expand_marks)

@@ -34,6 +34,27 @@ def kx_update(before: tuple[tuple, tuple], after, glue: bool) -> tuple[tuple, tu
     return out[0], out[1]
 
 
+def map_children(e, fn):
+    """``e`` with ``fn`` applied to each of its sub-expressions (inside tuples too, an ODE's
+    equations), rebuilt only where one changed; a leaf, or what is no syntax, as it is."""
+    from dl.syntax import Expr
+    fields = getattr(type(e), "__match_args__", None)
+    if not isinstance(e, Expr) or not fields:
+        return e
+
+    def conv(v):
+        if isinstance(v, Expr):
+            return fn(v)
+        if isinstance(v, tuple):
+            return tuple(conv(u) for u in v)
+        return v
+    old = [getattr(e, f) for f in fields]
+    new = [conv(v) for v in old]
+    if all(a is b for a, b in zip(new, old)):
+        return e
+    return type(e)(*new)
+
+
 def kx_normal(e):
     """``e`` with ``(-a)*b`` written ``-(a*b)`` (and ``(-a)/b`` as ``-(a/b)``) everywhere:
     KeYmaera X reads ``-a*b`` as ``-(a*b)``, our parser as ``(-a)*b`` — the same number, a
@@ -41,22 +62,8 @@ def kx_normal(e):
     problem's sequence as it was built, the same program).  Used only to compare a
     locator's formula with the sequent's (both normalised), never to change a formula of a
     proof."""
-    from dl.syntax import Compose, Divide, Expr, Neg, Times
-    fields = getattr(type(e), "__match_args__", None)
-    if not isinstance(e, Expr) or not fields:
-        return e
-
-    def conv(v):
-        if isinstance(v, Expr):
-            return kx_normal(v)
-        if isinstance(v, tuple):
-            return tuple(conv(u) for u in v)
-        return v
-    new = [conv(getattr(e, f)) for f in fields]
-    if all(a is b for a, b in zip(new, (getattr(e, f) for f in fields))):
-        out = e
-    else:
-        out = type(e)(*new)
+    from dl.syntax import Compose, Divide, Neg, Times
+    out = map_children(e, kx_normal)
     if isinstance(out, (Times, Divide)) and isinstance(out.left, Neg):
         return Neg(kx_normal(type(out)(out.left.arg, out.right)))
     if isinstance(out, Compose) and isinstance(out.first, Compose):
@@ -74,26 +81,13 @@ def kx_chase_normal(e):
 
 
 def _chased(e):
-    from dl.syntax import Assign, Box, Cmp, Compose, Expr, Forall, Imply, Var
-    fields = getattr(type(e), "__match_args__", None)
-    if not isinstance(e, Expr) or not fields:
-        return e
+    from dl.syntax import Assign, Box, Cmp, Compose, Forall, Imply, Var
     if isinstance(e, Box) and isinstance(e.program, Compose):
         return _chased(Box(e.program.first, Box(e.program.second, e.body)))
     if isinstance(e, Box) and isinstance(e.program, Assign):
         a = e.program
         return Forall((a.name,), Imply(Cmp("=", Var(a.name), a.term), _chased(e.body)))
-
-    def conv(v):
-        if isinstance(v, Expr):
-            return _chased(v)
-        if isinstance(v, tuple):
-            return tuple(conv(u) for u in v)
-        return v
-    new = [conv(getattr(e, f)) for f in fields]
-    if all(a is b for a, b in zip(new, (getattr(e, f) for f in fields))):
-        return e
-    return type(e)(*new)
+    return map_children(e, _chased)
 
 
 def renames_to(pattern, e, mapping: dict | None = None) -> bool:
