@@ -233,10 +233,10 @@ def chase_top(it, g: int, p: int, constants=frozenset()) -> int:
     return h
 
 
-def modal_paths(f: Formula, here: tuple[int, ...] = ()):
-    """The paths of the outermost boxes and diamonds of ``f`` (below formula connectives and
-    quantifiers only), left to right."""
-    if isinstance(f, (Box, Diamond)):
+def sub_paths(f: Formula, stop, here: tuple[int, ...] = ()):
+    """The paths (below formula connectives, quantifiers and postconditions) of the outermost
+    proper sub-formulas of ``f`` for which ``stop`` holds, left to right."""
+    if stop(f):
         if here:
             yield here
         return
@@ -245,7 +245,13 @@ def modal_paths(f: Formula, here: tuple[int, ...] = ()):
             child, _ = subformula(f, (i,))
         except RuleError:
             continue
-        yield from modal_paths(child, here + (i,))
+        yield from sub_paths(child, stop, here + (i,))
+
+
+def modal_paths(f: Formula):
+    """The paths of the outermost boxes and diamonds of ``f`` (below formula connectives and
+    quantifiers only), left to right."""
+    return sub_paths(f, lambda h: isinstance(h, (Box, Diamond)))
 
 
 def _assign_at(it, g, p, path, a: Box, substitute_first: bool) -> tuple[int, bool]:

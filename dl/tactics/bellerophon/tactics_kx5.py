@@ -114,21 +114,10 @@ class KX5Tactics:
         its premise ``⊢ A ↔ true`` by QE with no context), as KeYmaera X turns
         ``[x'=f&Q](Q->Q)`` into ``[x'=f&Q]true``; nothing else changes."""
         from dl.kernel.congruence import subformula
-        from dl.kernel.proof import RuleError
         from dl.syntax import TRUE
-
-        def paths(f, here):
-            if is_first_order(f):
-                if here and f != TRUE:
-                    yield here
-                return
-            for i in (0, 1):
-                try:
-                    child, _ = subformula(f, (i,))
-                except RuleError:
-                    continue
-                yield from paths(child, here + (i,))
-        for path in list(paths(self.s.sequent(g).at(p), ())):
+        from dl.tactics.bellerophon.subpositions import sub_paths
+        whole = self.s.sequent(g).at(p)
+        for path in [q for q in sub_paths(whole, is_first_order) if subformula(whole, q)[0] != TRUE]:
             try:
                 with self.s.attempt():
                     main, side = self.apply(g, "CE", p, path, TRUE, labels=["", "simplify: valid"])
